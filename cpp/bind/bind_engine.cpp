@@ -1,0 +1,169 @@
+// Bindings of the engine: one-shot energy/forces/virial, the neighbour list (for tests) and
+// the minimisers. Long calls release the GIL and poll for Ctrl-C through the progress hook.
+#include <pybind11/functional.h>
+#include <pybind11/stl.h>
+
+#include "arrays.hpp"
+#include "forcehet/forces.hpp"
+#include "forcehet/minimize.hpp"
+#include "forcehet/neighbors.hpp"
+#include "progress.hpp"
+
+namespace forcehet::bind {
+
+namespace {
+
+py::dict evaluate(const DoubleArray& positions, const DoubleArray& radii, const DoubleArray& box,
+                  std::array<bool, 3> periodic, const std::string& potential, double k) {
+  const auto x = positions_view(positions, "positions");
+  const auto r = vector_view(radii, x.rows(), "radii", true);
+  const Box b = make_box(box, periodic);
+  const PotentialKind kind = potential_kind(potential);
+  check_stiffness(k);
+  DoubleArray forces({static_cast<py::ssize_t>(x.rows()), py::ssize_t{3}});
+  Evaluation ev;
+  {
+    py::gil_scoped_release release;
+    NeighborList list(0.0);
+    list.build(x, r, b);
+    ev = with_potential(kind, k, [&](const auto& pot) {
+      return pair_forces(pot, list.pairs(), x.data(), r.data(), forces.mutable_data(),
+                         static_cast<int>(x.rows()));
+    });
+  }
+  py::dict out;
+  out["energy"] = ev.energy;
+  out["forces"] = forces;
+  out["virial"] = to_array(ev.virial);
+  out["contacts"] = ev.contacts;
+  out["mean_contact_force"] = ev.mean_contact_force();
+  return out;
+}
+
+py::tuple pairs_to_arrays(const std::vector<Pair>& pairs) {
+  const auto n = static_cast<py::ssize_t>(pairs.size());
+  IntArray i(n), j(n);
+  DoubleArray shift({n, py::ssize_t{3}});
+  for (py::ssize_t q = 0; q < n; ++q) {
+    i.mutable_data()[q] = pairs[q].i;
+    j.mutable_data()[q] = pairs[q].j;
+    for (int a = 0; a < 3; ++a) shift.mutable_data()[3 * q + a] = pairs[q].shift[a];
+  }
+  return py::make_tuple(i, j, shift);
+}
+
+py::tuple neighbor_pairs(const DoubleArray& positions, const DoubleArray& radii,
+                         const DoubleArray& box, std::array<bool, 3> periodic, double skin,
+                         bool brute_force) {
+  const auto x = positions_view(positions, "positions");
+  const auto r = vector_view(radii, x.rows(), "radii", true);
+  const Box b = make_box(box, periodic);
+  if (!(std::isfinite(skin) && skin >= 0.0)) throw InvalidArgument("skin must be >= 0");
+  std::vector<Pair> pairs;
+  {
+    py::gil_scoped_release release;
+    if (brute_force) {
+      pairs = brute_force_pairs(x, r, b, skin);
+    } else {
+      NeighborList list(skin);
+      list.build(x, r, b);
+      pairs = list.pairs();
+    }
+  }
+  return pairs_to_arrays(pairs);
+}
+
+py::dict result_dict(const MinimizeResult& res, DoubleArray positions) {
+  py::dict out;
+  out["positions"] = positions;
+  out["converged"] = res.converged;
+  out["stopped_by"] = res.stopped_by;
+  out["steps"] = res.steps;
+  out["evaluations"] = res.evaluations;
+  out["list_builds"] = res.list_builds;
+  out["energy"] = res.energy;
+  out["max_force"] = res.max_force;
+  out["mean_contact_force"] = res.mean_contact_force;
+  out["contacts"] = res.contacts;
+  out["virial"] = to_array(res.virial);
+  out["wall_time"] = res.wall_time;
+  return out;
+}
+
+py::dict minimize(const DoubleArray& positions, const DoubleArray& radii, const DoubleArray& box,
+                  std::array<bool, 3> periodic, const std::string& method,
+                  const std::string& potential, double k, const StopCriteria& stop, double skin,
+                  const FireParams& fire, const CgParams& cg, const py::object& progress) {
+  const auto x0 = positions_view(positions, "positions");
+  const auto r = vector_view(radii, x0.rows(), "radii", true);
+  const Box b = make_box(box, periodic);
+  const PotentialKind kind = potential_kind(potential);
+  check_stiffness(k);
+  if (method != "fire" && method != "cg")
+    throw InvalidArgument("method must be 'fire' or 'cg', got '" + method + "'");
+  stop.validate();
+  fire.validate();
+  cg.validate();
+  if (!(std::isfinite(skin) && skin >= 0.0)) throw InvalidArgument("skin must be >= 0");
+  // The result is a new array (the input stays as it was); the minimiser works on it in place.
+  DoubleArray out({static_cast<py::ssize_t>(x0.rows()), py::ssize_t{3}});
+  Eigen::Map<Positions> x(out.mutable_data(), x0.rows(), 3);
+  x = x0;
+  const ProgressFn hook = progress_hook(progress);
+  MinimizeResult res;
+  {
+    py::gil_scoped_release release;
+    res = with_potential(kind, k, [&](const auto& pot) {
+      ForceField ff(pot, Eigen::VectorXd(r), b, skin);
+      return method == "fire" ? minimize_fire(ff, x, stop, fire, hook)
+                              : minimize_cg(ff, x, stop, cg, hook);
+    });
+  }
+  return result_dict(res, out);
+}
+
+}  // namespace
+
+void bind_engine(py::module_& m) {
+  py::class_<StopCriteria>(m, "StopCriteria", "When a minimiser stops (see minimize.hpp).")
+      .def(py::init<>())
+      .def_readwrite("ftol", &StopCriteria::ftol)
+      .def_readwrite("force_tol", &StopCriteria::force_tol)
+      .def_readwrite("etol", &StopCriteria::etol)
+      .def_readwrite("max_steps", &StopCriteria::max_steps)
+      .def_readwrite("progress_every", &StopCriteria::progress_every);
+  py::class_<FireParams>(m, "FireParams", "FIRE 2.0 parameters; times in sqrt(m/k).")
+      .def(py::init<>())
+      .def_readwrite("dt_start", &FireParams::dt_start)
+      .def_readwrite("dt_max", &FireParams::dt_max)
+      .def_readwrite("dt_min", &FireParams::dt_min)
+      .def_readwrite("n_delay", &FireParams::n_delay)
+      .def_readwrite("f_inc", &FireParams::f_inc)
+      .def_readwrite("f_dec", &FireParams::f_dec)
+      .def_readwrite("alpha_start", &FireParams::alpha_start)
+      .def_readwrite("f_alpha", &FireParams::f_alpha)
+      .def_readwrite("n_negative_max", &FireParams::n_negative_max)
+      .def_readwrite("initial_delay", &FireParams::initial_delay);
+  py::class_<CgParams>(m, "CgParams", "Conjugate-gradient parameters.")
+      .def(py::init<>())
+      .def_readwrite("line_tol", &CgParams::line_tol)
+      .def_readwrite("line_max", &CgParams::line_max)
+      .def_readwrite("max_move", &CgParams::max_move)
+      .def_readwrite("restart_every", &CgParams::restart_every);
+
+  m.def("evaluate", &evaluate, py::arg("positions").noconvert(), py::arg("radii").noconvert(),
+        py::arg("box").noconvert(), py::arg("periodic"), py::arg("potential") = "harmonic",
+        py::arg("k") = 1.0,
+        "Energy, forces (N, 3), virial (3, 3) = sum F_ij n_ij (x) r_ij, contact count.");
+  m.def("neighbor_pairs", &neighbor_pairs, py::arg("positions").noconvert(),
+        py::arg("radii").noconvert(), py::arg("box").noconvert(), py::arg("periodic"),
+        py::arg("skin"), py::arg("brute_force") = false,
+        "Half neighbour list (i, j, shift) with |x_j - x_i + shift| < r_i + r_j + skin.");
+  m.def("minimize", &minimize, py::arg("positions").noconvert(), py::arg("radii").noconvert(),
+        py::arg("box").noconvert(), py::arg("periodic"), py::arg("method"),
+        py::arg("potential"), py::arg("k"), py::arg("stop"), py::arg("skin"), py::arg("fire"),
+        py::arg("cg"), py::arg("progress") = py::none(),
+        "Minimise the energy in one call (GIL released). Returns a dict with new positions.");
+}
+
+}  // namespace forcehet::bind

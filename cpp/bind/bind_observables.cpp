@@ -1,0 +1,6 @@
+// Bindings of the observables area (filled in by its issue).
+#include <pybind11/pybind11.h>
+
+namespace forcehet::bind {
+void bind_observables(pybind11::module_& /*m*/) {}
+}  // namespace forcehet::bind

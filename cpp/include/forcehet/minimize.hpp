@@ -1,0 +1,288 @@
+// Energy minimisers: FIRE 2.0 and Polak-Ribiere conjugate gradient. Each runs to
+// convergence inside one call on a ForceField (forces.hpp), so a minimisation is one call
+// into the core.
+//
+// Stopping (physics.md, issue "core"): the force test max_i |F_i| <= ftol * <F>, with <F> the
+// mean contact force of the current configuration, is scale free: it means the same thing
+// at phi = 0.742 and a hair above jamming. An absolute force_tol, when > 0, replaces it.
+#pragma once
+
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <string>
+
+#include "forcehet/forces.hpp"
+
+namespace forcehet {
+
+/// What a minimiser reports to a progress callback.
+struct Progress {
+  long step = 0;
+  long evaluations = 0;
+  double energy = 0.0;
+  double max_force = 0.0;
+  double mean_contact_force = 0.0;
+};
+/// Called every `progress_every` steps; returning false interrupts the run.
+using ProgressFn = std::function<bool(const Progress&)>;
+
+struct StopCriteria {
+  double ftol = 1e-10;     ///< max |F_i| <= ftol * <F_contact>
+  double force_tol = 0.0;  ///< > 0: max |F_i| <= force_tol instead (absolute, units k d0)
+  double etol = 0.0;       ///< > 0: stop when |dE| <= etol * |E| between steps (CG only)
+  long max_steps = 1000000;
+  long progress_every = 1000;
+
+  void validate() const {
+    require(std::isfinite(ftol) && ftol > 0.0 && ftol < 1.0, "ftol must be in (0, 1)");
+    require(std::isfinite(force_tol) && force_tol >= 0.0, "force_tol must be >= 0");
+    require(std::isfinite(etol) && etol >= 0.0, "etol must be >= 0");
+    require(max_steps >= 1, "max_steps must be >= 1");
+    require(progress_every >= 1, "progress_every must be >= 1");
+  }
+  bool forces_converged(double fmax, double mean_force) const {
+    return force_tol > 0.0 ? fmax <= force_tol : fmax <= ftol * mean_force;
+  }
+};
+
+/// FIRE 2.0 (Guenole et al., Comput. Mater. Sci. 175, 109584 (2020)), semi-implicit Euler,
+/// unit masses. Times in units of sqrt(m / k).
+struct FireParams {
+  double dt_start = 0.1;
+  double dt_max = 0.5;
+  double dt_min = 0.002;
+  long n_delay = 20;          ///< steps with P > 0 before dt may grow
+  double f_inc = 1.1;
+  double f_dec = 0.5;
+  double alpha_start = 0.25;
+  double f_alpha = 0.99;
+  long n_negative_max = 2000; ///< consecutive P <= 0 steps before giving up
+  bool initial_delay = true;  ///< no dt decrease during the first n_delay steps
+
+  void validate() const {
+    require(dt_start > 0.0 && dt_max >= dt_start && dt_min > 0.0 && dt_min <= dt_start,
+            "fire: need 0 < dt_min <= dt_start <= dt_max");
+    require(f_inc > 1.0 && f_dec > 0.0 && f_dec < 1.0, "fire: need f_inc > 1, 0 < f_dec < 1");
+    require(alpha_start > 0.0 && alpha_start < 1.0 && f_alpha > 0.0 && f_alpha < 1.0,
+            "fire: alpha_start and f_alpha must be in (0, 1)");
+    require(n_delay >= 0 && n_negative_max >= 1, "fire: n_delay >= 0, n_negative_max >= 1");
+  }
+};
+
+/// Conjugate gradient: Polak-Ribiere+ directions, a secant line search on the directional
+/// derivative F . d (forces only: no energy differences, which lose all precision near
+/// convergence).
+struct CgParams {
+  double line_tol = 0.1;      ///< accept when |F.d| <= line_tol * |F0.d|
+  long line_max = 20;         ///< secant iterations per line search
+  double max_move = 0.05;     ///< largest displacement of a trial step, units d0
+  long restart_every = 0;     ///< > 0: steepest-descent restart every so many iterations
+
+  void validate() const {
+    require(line_tol > 0.0 && line_tol < 1.0, "cg: line_tol must be in (0, 1)");
+    require(line_max >= 1, "cg: line_max must be >= 1");
+    require(max_move > 0.0, "cg: max_move must be > 0");
+    require(restart_every >= 0, "cg: restart_every must be >= 0");
+  }
+};
+
+struct MinimizeResult {
+  bool converged = false;
+  std::string stopped_by;  ///< "force", "energy", "max_steps", "stalled", "interrupted"
+  long steps = 0;
+  long evaluations = 0;
+  long list_builds = 0;
+  double energy = 0.0;
+  double max_force = 0.0;
+  double mean_contact_force = 0.0;
+  long contacts = 0;
+  Mat3 virial = Mat3::Zero();
+  double wall_time = 0.0;  ///< seconds
+};
+
+namespace detail {
+
+inline void check_finite(const Evaluation& ev, double e_limit, long step) {
+  if (!std::isfinite(ev.energy))
+    throw NumericalError("minimiser: energy is not finite at step " + std::to_string(step));
+  if (ev.energy > e_limit)
+    throw NumericalError("minimiser: energy ran away (" + std::to_string(ev.energy) +
+                         ") at step " + std::to_string(step));
+}
+
+inline double energy_limit(double e0, int n) { return 1e6 * std::max(e0, 1e-12 * n) + 1e-300; }
+
+template <class FF>
+void finish(MinimizeResult& r, FF& ff, const Evaluation& ev, double fmax,
+            std::chrono::steady_clock::time_point t0) {
+  r.evaluations = ff.evaluations();
+  r.list_builds = ff.list_builds();
+  r.energy = ev.energy;
+  r.max_force = fmax;
+  r.mean_contact_force = ev.mean_contact_force();
+  r.contacts = ev.contacts;
+  r.virial = ev.virial;
+  r.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+inline bool report(const ProgressFn& progress, const StopCriteria& stop, long step, long evals,
+                   const Evaluation& ev, double fmax) {
+  if (!progress || step % stop.progress_every != 0) return true;
+  return progress(Progress{step, evals, ev.energy, fmax, ev.mean_contact_force()});
+}
+
+}  // namespace detail
+
+/// FIRE 2.0 from x (N x 3, modified in place to the minimum).
+template <class FF>
+MinimizeResult minimize_fire(FF& ff, PositionsRef x, const StopCriteria& stop,
+                             const FireParams& fp = {}, const ProgressFn& progress = {}) {
+  stop.validate();
+  fp.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  const int n = static_cast<int>(x.rows());
+  Positions f(n, 3), v = Positions::Zero(n, 3);
+  MinimizeResult r;
+  Evaluation ev = ff.compute(x, f);
+  const double e_limit = detail::energy_limit(ev.energy, n);
+  detail::check_finite(ev, e_limit, 0);
+  double fmax = max_force(f);
+  double dt = fp.dt_start, alpha = fp.alpha_start;
+  long n_positive = 0, n_negative = 0, step = 0;
+  r.stopped_by = "max_steps";
+  if (stop.forces_converged(fmax, ev.mean_contact_force())) {
+    r.converged = true;
+    r.stopped_by = "force";
+  }
+  while (!r.converged && step < stop.max_steps) {
+    ++step;
+    const double power = (f.array() * v.array()).sum();
+    if (power > 0.0) {
+      ++n_positive;
+      n_negative = 0;
+      if (n_positive > fp.n_delay) {
+        dt = std::min(dt * fp.f_inc, fp.dt_max);
+        alpha *= fp.f_alpha;
+      }
+    } else {
+      n_positive = 0;
+      if (++n_negative > fp.n_negative_max) {
+        r.stopped_by = "stalled";
+        break;
+      }
+      if (!(fp.initial_delay && step < fp.n_delay)) {
+        if (dt * fp.f_dec >= fp.dt_min) dt *= fp.f_dec;
+        alpha = fp.alpha_start;
+      }
+      x -= 0.5 * dt * v;  // step back half a step to where the power changed sign
+      v.setZero();
+    }
+    v += dt * f;  // semi-implicit Euler, m = 1
+    const double fnorm = f.norm();
+    if (fnorm > 0.0) v = (1.0 - alpha) * v + (alpha * v.norm() / fnorm) * f;
+    x += dt * v;
+    ev = ff.compute(x, f);
+    detail::check_finite(ev, e_limit, step);
+    fmax = max_force(f);
+    if (stop.forces_converged(fmax, ev.mean_contact_force())) {
+      r.converged = true;
+      r.stopped_by = "force";
+    } else if (!detail::report(progress, stop, step, ff.evaluations(), ev, fmax)) {
+      r.stopped_by = "interrupted";
+      break;
+    }
+  }
+  r.steps = step;
+  detail::finish(r, ff, ev, fmax, t0);
+  return r;
+}
+
+/// Polak-Ribiere+ conjugate gradient from x (N x 3, modified in place to the minimum).
+template <class FF>
+MinimizeResult minimize_cg(FF& ff, PositionsRef x, const StopCriteria& stop,
+                           const CgParams& cp = {}, const ProgressFn& progress = {}) {
+  stop.validate();
+  cp.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  const int n = static_cast<int>(x.rows());
+  Positions f(n, 3), f_old(n, 3), d(n, 3), x0(n, 3), ftrial(n, 3);
+  MinimizeResult r;
+  Evaluation ev = ff.compute(x, f);
+  const double e_limit = detail::energy_limit(ev.energy, n);
+  detail::check_finite(ev, e_limit, 0);
+  double fmax = max_force(f);
+  d = f;
+  double alpha_guess = 0.05;  // units 1/k: a step x += alpha F of about one inverse stiffness
+  long step = 0;
+  r.stopped_by = "max_steps";
+  if (stop.forces_converged(fmax, ev.mean_contact_force())) {
+    r.converged = true;
+    r.stopped_by = "force";
+  }
+  while (!r.converged && step < stop.max_steps) {
+    ++step;
+    double g0 = (f.array() * d.array()).sum();  // -dE/dalpha at alpha = 0
+    if (g0 <= 0.0) {  // not a descent direction: restart along the force
+      d = f;
+      g0 = f.squaredNorm();
+    }
+    const double dmax = d.rowwise().norm().maxCoeff();
+    if (dmax == 0.0) break;
+    // Secant search for the zero of g(alpha) = F(x + alpha d) . d.
+    x0 = x;
+    double a_prev = 0.0, g_prev = g0;
+    double a = std::min(alpha_guess, cp.max_move / dmax);
+    const double e_before = ev.energy;
+    for (long it = 0; it < cp.line_max; ++it) {
+      x = x0 + a * d;
+      ev = ff.compute(x, ftrial);
+      detail::check_finite(ev, e_limit, step);
+      const double g = (ftrial.array() * d.array()).sum();
+      if (std::abs(g) <= cp.line_tol * g0) break;
+      double a_next;
+      if (g_prev - g > 0.0) {
+        a_next = a - g * (a - a_prev) / (g - g_prev);
+        // Keep extrapolation bounded; the step may at most grow tenfold at once.
+        a_next = std::min(a_next, 10.0 * a);
+      } else {
+        a_next = 2.0 * a;  // no positive curvature seen yet along d: expand
+      }
+      a_prev = a;
+      g_prev = g;
+      a = std::max(a_next, 0.0);
+      if (it + 1 == cp.line_max) {  // evaluate at the last estimate so x and forces agree
+        x = x0 + a * d;
+        ev = ff.compute(x, ftrial);
+        detail::check_finite(ev, e_limit, step);
+      }
+    }
+    if (a > 0.0) alpha_guess = a;
+    f_old = f;
+    f = ftrial;
+    fmax = max_force(f);
+    if (stop.forces_converged(fmax, ev.mean_contact_force())) {
+      r.converged = true;
+      r.stopped_by = "force";
+      break;
+    }
+    if (stop.etol > 0.0 && std::abs(ev.energy - e_before) <= stop.etol * std::abs(ev.energy)) {
+      r.converged = true;
+      r.stopped_by = "energy";
+      break;
+    }
+    const double beta_pr = (f.array() * (f - f_old).array()).sum() / f_old.squaredNorm();
+    double beta = std::max(0.0, beta_pr);
+    if (cp.restart_every > 0 && step % cp.restart_every == 0) beta = 0.0;
+    d = f + beta * d;
+    if (!detail::report(progress, stop, step, ff.evaluations(), ev, fmax)) {
+      r.stopped_by = "interrupted";
+      break;
+    }
+  }
+  r.steps = step;
+  detail::finish(r, ff, ev, fmax, t0);
+  return r;
+}
+
+}  // namespace forcehet

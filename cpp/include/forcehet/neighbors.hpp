@@ -1,0 +1,59 @@
+// Cell list + Verlet neighbour list with a skin, correct for boxes of any size.
+//
+// Each pair stores the periodic image it refers to as a shift vector, so that the branch
+// vector from i to j is  x_j - x_i + shift  for the unwrapped positions the list was built
+// from. This handles boxes shorter than twice the interaction range, where one pair interacts
+// through several images (fcc with one cell: each particle touches 12 images of the other 3),
+// and a particle may even touch its own images.
+#pragma once
+
+#include <vector>
+
+#include "forcehet/box.hpp"
+#include "forcehet/types.hpp"
+
+namespace forcehet {
+
+/// One entry of a half neighbour list: each interacting (pair, image) appears once.
+struct Pair {
+  int i;
+  int j;
+  Vec3 shift;  ///< image shift: branch vector r_ij = x_j - x_i + shift
+};
+
+class NeighborList {
+ public:
+  /// skin: extra distance beyond contact (d_ij) kept in the list; >= 0, in units of d0.
+  explicit NeighborList(double skin = 0.1);
+
+  /// Build from scratch. Pairs with |r_ij| < r_i + r_j + skin are kept.
+  void build(ConstPositionsRef x, ConstVectorRef radii, const Box& box);
+
+  /// Rebuild if any particle moved more than skin/2 since the last build (or if never built).
+  /// Returns true when it rebuilt.
+  bool update(ConstPositionsRef x, ConstVectorRef radii, const Box& box);
+
+  /// Largest displacement of any particle since the last build.
+  double max_displacement(ConstPositionsRef x) const;
+
+  const std::vector<Pair>& pairs() const { return pairs_; }
+  double skin() const { return skin_; }
+  long builds() const { return builds_; }
+
+ private:
+  double skin_;
+  long builds_ = 0;
+  Positions reference_;  // positions at the last build
+  std::vector<Pair> pairs_;
+  // Work arrays of the cell list, kept between builds to avoid reallocation.
+  std::vector<int> cell_of_, cell_start_, cell_members_;
+  Positions wrapped_;
+  Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor> wraps_;  // floor(x / L) per axis
+};
+
+/// All (pair, image) combinations with |r_ij| < r_i + r_j + skin by direct enumeration over
+/// images: the O(N^2) reference against which the cell list is tested.
+std::vector<Pair> brute_force_pairs(ConstPositionsRef x, ConstVectorRef radii, const Box& box,
+                                    double skin);
+
+}  // namespace forcehet

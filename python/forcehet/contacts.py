@@ -1,0 +1,87 @@
+"""The contact network: contacts with their forces, coordination and rattlers."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _core
+from ._validate import integer
+from .packing import Packing
+from .potential import check_potential
+
+#: 3D frictionless: a particle needs d + 1 = 4 contacts to be mechanically stable.
+MIN_CONTACTS = 4
+
+
+@dataclass(frozen=True, eq=False)
+class Contacts:
+    """Every contact (pair and periodic image with r < d_ij) of a packing.
+
+    Arrays over the C contacts: i, j (int64), force F_ij > 0 (k d0), overlap d_ij - r (d0),
+    distance r, contact_distance d_ij, normal n_ij (C, 3) from i to j, branch r_ij (C, 3).
+    Per particle: z (N,) contact numbers, rattlers (N,) bool after iterative removal of
+    particles with fewer than `min_contacts` contacts.
+    """
+
+    n: int
+    i: np.ndarray
+    j: np.ndarray
+    force: np.ndarray
+    overlap: np.ndarray
+    distance: np.ndarray
+    contact_distance: np.ndarray
+    normal: np.ndarray
+    branch: np.ndarray
+    z: np.ndarray
+    rattlers: np.ndarray
+    min_contacts: int = MIN_CONTACTS
+
+    @property
+    def size(self) -> int:
+        """Number of contacts C (all, rattlers included)."""
+        return int(self.i.size)
+
+    @property
+    def backbone(self) -> np.ndarray:
+        """(C,) bool: contacts between two non-rattlers (the mechanically stable network)."""
+        return ~(self.rattlers[self.i] | self.rattlers[self.j])
+
+    @property
+    def n_rattlers(self) -> int:
+        return int(np.count_nonzero(self.rattlers))
+
+    @property
+    def rattler_fraction(self) -> float:
+        """Fraction of the N particles that are rattlers."""
+        return self.n_rattlers / self.n
+
+    @property
+    def z_backbone(self) -> np.ndarray:
+        """(N,) contact numbers counting backbone contacts only (0 for rattlers)."""
+        b = self.backbone
+        return np.bincount(self.i[b], minlength=self.n) + np.bincount(self.j[b], minlength=self.n)
+
+    @property
+    def z_mean(self) -> float:
+        """Mean coordination over non-rattlers, 2 C_backbone / N_nr (0 when all rattle)."""
+        n_nr = self.n - self.n_rattlers
+        return 2.0 * np.count_nonzero(self.backbone) / n_nr if n_nr else 0.0
+
+    def small_overlaps(self, relative: float = 1e-8) -> int:
+        """Contacts whose overlap is below relative * d_ij: many of them mean the contact set
+        is not converged (physics.md)."""
+        return int(np.count_nonzero(self.overlap < relative * self.contact_distance))
+
+
+def contacts(
+    p: Packing, potential: str = "harmonic", k: float = 1.0, min_contacts: int = MIN_CONTACTS
+) -> Contacts:
+    """The contact network of p with rattlers removed iteratively (fewer than min_contacts)."""
+    potential, k = check_potential(potential, k)
+    min_contacts = integer(min_contacts, "min_contacts", low=0)
+    c = _core.contacts(p.positions, p.radii, p.box, p.periodic, potential, k)
+    z = _core.coordination(c["i"], c["j"], p.n)
+    rattlers = _core.rattlers(c["i"], c["j"], p.n, min_contacts)
+    return Contacts(n=p.n, z=z, rattlers=rattlers, min_contacts=min_contacts, **c)

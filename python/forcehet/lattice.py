@@ -1,0 +1,65 @@
+"""Initial states: the fcc crystal and uniformly random positions."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._validate import integer, real_number
+from .packing import Packing
+
+#: Close-packed fcc packing fraction sqrt(2) pi / 6 (touching spheres).
+PHI_FCC = np.sqrt(2.0) * np.pi / 6.0
+
+_FCC_BASIS = np.array([[0.0, 0.0, 0.0], [0.5, 0.5, 0.0], [0.5, 0.0, 0.5], [0.0, 0.5, 0.5]])
+
+
+def _cells3(cells) -> tuple:
+    if np.ndim(cells) == 0:
+        c = integer(cells, "cells", low=1)
+        return (c, c, c)
+    if len(cells) != 3:
+        raise ValueError(f"cells must be an integer or three integers, got {cells!r}")
+    return tuple(integer(c, "cells", low=1) for c in cells)
+
+
+def fcc(cells=1, phi: float = 0.742, diameter: float = 1.0) -> Packing:
+    """The fcc crystal of 4 n_x n_y n_z equal spheres in a periodic box.
+
+    Args:
+        cells: conventional cubic cells along each axis (int, or three ints), >= 1.
+        phi: packing fraction in (0, 1); at phi > PHI_FCC every sphere overlaps its 12
+            neighbours by d (1 - (PHI_FCC / phi)^(1/3)).
+        diameter: sphere diameter d > 0 (units of d0).
+
+    Returns:
+        Packing with positions offset by a quarter cell, so none sits on a box face.
+    """
+    nx, ny, nz = _cells3(cells)
+    phi = real_number(phi, "phi", low=0.0, high=1.0, low_open=True, high_open=True)
+    d = real_number(diameter, "diameter", low=0.0, low_open=True)
+    a_nn = d * (PHI_FCC / phi) ** (1.0 / 3.0)  # nearest-neighbour distance
+    side = a_nn * np.sqrt(2.0)  # conventional cubic cell
+    grid = np.stack(np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij"), -1)
+    sites = (grid.reshape(-1, 1, 3) + _FCC_BASIS[None, :, :]).reshape(-1, 3)
+    positions = (sites + 0.25) * side
+    radii = np.full(len(positions), 0.5 * d)
+    return Packing(positions, radii, np.array([nx, ny, nz], float) * side)
+
+
+def random_packing(n: int, phi: float, seed: int, radii=None) -> Packing:
+    """N uniformly random centres in a periodic cubic box at packing fraction phi.
+
+    Args:
+        n: number of particles, >= 1.
+        phi: packing fraction in (0, 1).
+        seed: seed of numpy's default_rng (the only source of randomness).
+        radii: (N,) radii; default 0.5 (monodisperse, d = 1).
+    """
+    n = integer(n, "n", low=1)
+    phi = real_number(phi, "phi", low=0.0, high=1.0, low_open=True, high_open=True)
+    seed = integer(seed, "seed", low=0)
+    r = np.full(n, 0.5) if radii is None else np.asarray(radii, dtype=float)
+    volume = np.pi / 6.0 * np.sum((2.0 * r) ** 3) / phi
+    side = volume ** (1.0 / 3.0)
+    rng = np.random.default_rng(seed)
+    return Packing(rng.uniform(0.0, side, size=(n, 3)), r, np.full(3, side))

@@ -1,0 +1,92 @@
+"""The packing: positions, radii and box of N soft spheres. Every engine call takes one."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._validate import real_array, real_number
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=np.float64, order="C", copy=True)
+    a.flags.writeable = False
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Packing:
+    """N spheres in an orthorhombic box, periodic along the flagged axes.
+
+    Args:
+        positions: (N, 3) float64 centres, units of d0 (the large diameter). Along a periodic
+            axis any value is allowed (minimum image); they are not wrapped.
+        radii: (N,) float64, > 0, units of d0 (the monodisperse packing has radii 0.5).
+        box: (3,) box lengths L_x, L_y, L_z > 0.
+        periodic: three flags; protocol (iii) has (True, True, False).
+
+    The arrays are stored as read-only copies: a Packing is a value, and engines return new
+    ones.
+    """
+
+    positions: np.ndarray
+    radii: np.ndarray
+    box: np.ndarray
+    periodic: tuple = field(default=(True, True, True))
+
+    def __post_init__(self):
+        pos = real_array(self.positions, "positions", (-1, 3))
+        if pos.shape[0] == 0:
+            raise ValueError("positions: an empty packing (N = 0) is not allowed; need N >= 1")
+        rad = real_array(self.radii, "radii", (-1,), positive=True)
+        if rad.shape[0] != pos.shape[0]:
+            raise ValueError(
+                f"radii must have shape (N,) with N = {pos.shape[0]} (one per particle), "
+                f"got {rad.shape}"
+            )
+        box = real_array(self.box, "box", (3,), positive=True)
+        per = tuple(bool(p) for p in np.broadcast_to(np.asarray(self.periodic, dtype=bool), (3,)))
+        object.__setattr__(self, "positions", _frozen(pos))
+        object.__setattr__(self, "radii", _frozen(rad))
+        object.__setattr__(self, "box", _frozen(box))
+        object.__setattr__(self, "periodic", per)
+
+    @property
+    def n(self) -> int:
+        """Number of particles N."""
+        return int(self.positions.shape[0])
+
+    @property
+    def diameters(self) -> np.ndarray:
+        """(N,) diameters 2 r_i."""
+        return 2.0 * self.radii
+
+    @property
+    def volume(self) -> float:
+        """Box volume L_x L_y L_z."""
+        return float(np.prod(self.box))
+
+    @property
+    def phi(self) -> float:
+        """Packing fraction sum_i (pi/6) d_i^3 / V."""
+        return float(np.pi / 6.0 * np.sum(self.diameters**3) / self.volume)
+
+    def with_phi(self, phi: float) -> Packing:
+        """The same packing rescaled affinely (box and positions) to packing fraction phi."""
+        phi = real_number(phi, "phi", low=0.0, high=1.0, low_open=True, high_open=True)
+        s = (self.phi / phi) ** (1.0 / 3.0)
+        return Packing(self.positions * s, self.radii, self.box * s, self.periodic)
+
+    def with_positions(self, positions) -> Packing:
+        """The same radii and box with new positions (N, 3)."""
+        return Packing(positions, self.radii, self.box, self.periodic)
+
+    def subset(self, keep) -> Packing:
+        """The packing of the particles selected by a boolean mask or index array."""
+        keep = np.asarray(keep)
+        return Packing(self.positions[keep], self.radii[keep], self.box, self.periodic)
+
+    def __repr__(self) -> str:
+        per = "".join("p" if p else "f" for p in self.periodic)
+        return f"Packing(n={self.n}, phi={self.phi:.6f}, box={self.box.tolist()}, periodic='{per}')"
