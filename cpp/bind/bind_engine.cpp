@@ -3,6 +3,9 @@
 #include <pybind11/functional.h>
 #include <pybind11/stl.h>
 
+#include <chrono>
+#include <ctime>
+
 #include "arrays.hpp"
 #include "forcehet/forces.hpp"
 #include "forcehet/minimize.hpp"
@@ -122,6 +125,47 @@ py::dict minimize(const DoubleArray& positions, const DoubleArray& radii, const 
   return result_dict(res, out);
 }
 
+// Times the bare force loop over a fixed neighbour list (for benchmarks/benchmark_core.py):
+// the per-pair cost without list builds or Python overhead.
+py::dict time_force_loop(const DoubleArray& positions, const DoubleArray& radii,
+                         const DoubleArray& box, std::array<bool, 3> periodic, double skin,
+                         long repeats, bool with_virial) {
+  const auto x = positions_view(positions, "positions");
+  const auto r = vector_view(radii, x.rows(), "radii", true);
+  const Box b = make_box(box, periodic);
+  if (repeats < 1) throw InvalidArgument("repeats must be >= 1");
+  NeighborList list(skin);
+  Positions f(x.rows(), 3);
+  double seconds = 0.0, cpu = 0.0, energy = 0.0;
+  long contacts = 0;
+  {
+    py::gil_scoped_release release;
+    list.build(x, r, b);
+    const Harmonic pot{1.0};
+    const auto t0 = std::chrono::steady_clock::now();
+    timespec c0{}, c1{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
+    for (long q = 0; q < repeats; ++q) {
+      const Evaluation ev = with_virial ? pair_forces<true>(pot, list, x.data(), r.data(), f.data(),
+                                        static_cast<int>(x.rows())) : pair_forces<false>(pot, list, x.data(), r.data(), f.data(),
+                                        static_cast<int>(x.rows()));
+      energy += ev.energy;
+      contacts = ev.contacts;
+    }
+    seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c1);
+    cpu = (c1.tv_sec - c0.tv_sec) + 1e-9 * (c1.tv_nsec - c0.tv_nsec);
+  }
+  py::dict out;
+  out["pairs"] = static_cast<long>(list.pairs().size());
+  out["contacts"] = contacts;
+  out["seconds_per_evaluation"] = seconds / repeats;
+  out["ns_per_pair"] = 1e9 * seconds / repeats / std::max<std::size_t>(1, list.pairs().size());
+  out["energy"] = energy / repeats;
+  out["cpu_ns_per_pair"] = 1e9 * cpu / repeats / std::max<std::size_t>(1, list.pairs().size());
+  return out;
+}
+
 }  // namespace
 
 void bind_engine(py::module_& m) {
@@ -159,6 +203,10 @@ void bind_engine(py::module_& m) {
         py::arg("radii").noconvert(), py::arg("box").noconvert(), py::arg("periodic"),
         py::arg("skin"), py::arg("brute_force") = false,
         "Half neighbour list (i, j, shift) with |x_j - x_i + shift| < r_i + r_j + skin.");
+  m.def("time_force_loop", &time_force_loop, py::arg("positions").noconvert(),
+        py::arg("radii").noconvert(), py::arg("box").noconvert(), py::arg("periodic"),
+        py::arg("skin"), py::arg("repeats"), py::arg("with_virial") = true,
+        "Benchmark: seconds per harmonic energy+force evaluation over a fixed list.");
   m.def("minimize", &minimize, py::arg("positions").noconvert(), py::arg("radii").noconvert(),
         py::arg("box").noconvert(), py::arg("periodic"), py::arg("method"),
         py::arg("potential"), py::arg("k"), py::arg("stop"), py::arg("skin"), py::arg("fire"),

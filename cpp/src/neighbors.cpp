@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <map>
 
 namespace forcehet {
 namespace {
@@ -165,6 +166,36 @@ void NeighborList::build(ConstPositionsRef x, ConstVectorRef radii, const Box& b
       }
     }
   }
+  group_by_first(n);
+}
+
+void NeighborList::group_by_first(int n) {
+  // Pairs were generated particle by particle, so they are already sorted by i.
+  first_.assign(n + 1, 0);
+  partner_.resize(pairs_.size());
+  image_.resize(pairs_.size());
+  shifts_.clear();
+  std::map<std::array<double, 3>, std::uint16_t> index;
+  std::uint16_t last = 0;
+  for (std::size_t k = 0; k < pairs_.size(); ++k) {
+    const Pair& p = pairs_[k];
+    ++first_[p.i + 1];
+    partner_[k] = p.j;
+    if (!shifts_.empty() && p.shift == shifts_[last]) {  // runs of equal shifts are common
+      image_[k] = last;
+      continue;
+    }
+    const std::array<double, 3> key{p.shift[0], p.shift[1], p.shift[2]};
+    auto it = index.find(key);
+    if (it == index.end()) {
+      if (shifts_.size() >= 65535)
+        throw NumericalError("neighbour list: more than 65535 distinct image shifts");
+      it = index.emplace(key, static_cast<std::uint16_t>(shifts_.size())).first;
+      shifts_.push_back(p.shift);
+    }
+    image_[k] = last = it->second;
+  }
+  for (int q = 0; q < n; ++q) first_[q + 1] += first_[q];
 }
 
 std::vector<Pair> brute_force_pairs(ConstPositionsRef x, ConstVectorRef radii, const Box& box,

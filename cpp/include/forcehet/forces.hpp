@@ -80,6 +80,67 @@ Evaluation pair_forces(const Pot& pot, const std::vector<Pair>& pairs, const dou
   return ev;
 }
 
+/// The same sums over a NeighborList in its grouped (CSR) form: the hot loop of every
+/// engine. Forces on i accumulate in registers over i's partners; the image shift comes from
+/// a small table. With Virial = false the six virial sums are skipped.
+template <bool Virial = true, class Pot>
+Evaluation pair_forces(const Pot& pot, const NeighborList& list, const double* x,
+                       const double* radii, double* f, int n) {
+  Evaluation ev;
+  std::fill(f, f + 3 * static_cast<long>(n), 0.0);
+  const int* first = list.first().data();
+  const int* partner = list.partner().data();
+  const std::uint16_t* image = list.image().data();
+  const Vec3* shifts = list.shifts().data();
+  double e = 0.0, fsum = 0.0;
+  double v00 = 0, v01 = 0, v02 = 0, v11 = 0, v12 = 0, v22 = 0;
+  long count = 0;
+  for (int i = 0; i < n; ++i) {
+    const double xi = x[3 * i], yi = x[3 * i + 1], zi = x[3 * i + 2];
+    const double ri = radii[i];
+    double fix = 0.0, fiy = 0.0, fiz = 0.0;
+    for (int k = first[i]; k < first[i + 1]; ++k) {
+      const int j = partner[k];
+      const Vec3& s = shifts[image[k]];
+      const double dx = x[3 * j] - xi + s[0];
+      const double dy = x[3 * j + 1] - yi + s[1];
+      const double dz = x[3 * j + 2] - zi + s[2];
+      const double r2 = dx * dx + dy * dy + dz * dz;
+      const double dij = ri + radii[j];
+      if (r2 >= dij * dij) continue;
+      const double r = std::sqrt(r2);
+      const double fm = pot.force(r, dij);
+      e += pot.energy(r, dij);
+      fsum += fm;
+      ++count;
+      const double q = fm / r;
+      const double fx = q * dx, fy = q * dy, fz = q * dz;  // force on j, along n_ij
+      fix -= fx;
+      fiy -= fy;
+      fiz -= fz;
+      f[3 * j] += fx;
+      f[3 * j + 1] += fy;
+      f[3 * j + 2] += fz;
+      if constexpr (Virial) {
+        v00 += fx * dx;
+        v01 += fx * dy;
+        v02 += fx * dz;
+        v11 += fy * dy;
+        v12 += fy * dz;
+        v22 += fz * dz;
+      }
+    }
+    f[3 * i] += fix;
+    f[3 * i + 1] += fiy;
+    f[3 * i + 2] += fiz;
+  }
+  ev.energy = e;
+  ev.contacts = count;
+  ev.force_sum = fsum;
+  ev.virial << v00, v01, v02, v01, v11, v12, v02, v12, v22;
+  return ev;
+}
+
 /// A scene the engines (minimisers, MD) act on: owns the neighbour list and evaluates
 /// energy and forces on demand, rebuilding the list only when particles moved more than
 /// half the skin.
@@ -92,17 +153,28 @@ class ForceField {
     box_.validate();
   }
 
-  /// E and forces at x (N x 3); f is overwritten.
-  Evaluation compute(ConstPositionsRef x, PositionsRef f) {
+  /// E and forces at x (N x 3); f is overwritten. The virial is left zero here: its six
+  /// running sums cost a third of the loop (measured), and engines need it only at the end.
+  Evaluation compute(ConstPositionsRef x, PositionsRef f) { return evaluate<false>(x, f); }
+
+  /// As compute, with the pair virial sum F_ij n_ij (x) r_ij filled in.
+  Evaluation compute_with_virial(ConstPositionsRef x, PositionsRef f) {
+    return evaluate<true>(x, f);
+  }
+
+ private:
+  template <bool Virial>
+  Evaluation evaluate(ConstPositionsRef x, PositionsRef f) {
     list_.update(x, radii_, box_);
-    Evaluation ev = pair_forces(pot_, list_.pairs(), x.data(), radii_.data(), f.data(),
-                                static_cast<int>(x.rows()));
+    Evaluation ev = pair_forces<Virial>(pot_, list_, x.data(), radii_.data(), f.data(),
+                                        static_cast<int>(x.rows()));
     if constexpr (External::active)
       ev.energy += external_.add(x.data(), radii_.data(), f.data(), static_cast<int>(x.rows()));
     ++evaluations_;
     return ev;
   }
 
+ public:
   int size() const { return static_cast<int>(radii_.size()); }
   const Box& box() const { return box_; }
   const Eigen::VectorXd& radii() const { return radii_; }

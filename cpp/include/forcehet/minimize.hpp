@@ -114,15 +114,16 @@ inline void check_finite(const Evaluation& ev, double e_limit, long step) {
 inline double energy_limit(double e0, int n) { return 1e6 * std::max(e0, 1e-12 * n) + 1e-300; }
 
 template <class FF>
-void finish(MinimizeResult& r, FF& ff, const Evaluation& ev, double fmax,
+void finish(MinimizeResult& r, FF& ff, ConstPositionsRef x, const Evaluation& ev, double fmax,
             std::chrono::steady_clock::time_point t0) {
+  Positions f(x.rows(), 3);
+  r.virial = ff.compute_with_virial(x, f).virial;  // one extra pass, for the final stress
   r.evaluations = ff.evaluations();
   r.list_builds = ff.list_builds();
   r.energy = ev.energy;
   r.max_force = fmax;
   r.mean_contact_force = ev.mean_contact_force();
   r.contacts = ev.contacts;
-  r.virial = ev.virial;
   r.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
@@ -194,7 +195,7 @@ MinimizeResult minimize_fire(FF& ff, PositionsRef x, const StopCriteria& stop,
     }
   }
   r.steps = step;
-  detail::finish(r, ff, ev, fmax, t0);
+  detail::finish(r, ff, x, ev, fmax, t0);
   return r;
 }
 
@@ -281,7 +282,7 @@ MinimizeResult minimize_cg(FF& ff, PositionsRef x, const StopCriteria& stop,
     }
   }
   r.steps = step;
-  detail::finish(r, ff, ev, fmax, t0);
+  detail::finish(r, ff, x, ev, fmax, t0);
   return r;
 }
 

@@ -7,6 +7,7 @@
 // and a particle may even touch its own images.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "forcehet/box.hpp"
@@ -37,6 +38,14 @@ class NeighborList {
   double max_displacement(ConstPositionsRef x) const;
 
   const std::vector<Pair>& pairs() const { return pairs_; }
+
+  // The same pairs grouped by their first particle (CSR), for the hot force loop:
+  // partners of i are neighbor_[first_[i] .. first_[i+1]), with image shift
+  // shifts_[image_[k]] (few distinct shifts exist, so a small table replaces 24 bytes a pair).
+  const std::vector<int>& first() const { return first_; }
+  const std::vector<int>& partner() const { return partner_; }
+  const std::vector<std::uint16_t>& image() const { return image_; }
+  const std::vector<Vec3>& shifts() const { return shifts_; }
   double skin() const { return skin_; }
   long builds() const { return builds_; }
 
@@ -45,6 +54,10 @@ class NeighborList {
   long builds_ = 0;
   Positions reference_;  // positions at the last build
   std::vector<Pair> pairs_;
+  std::vector<int> first_, partner_;
+  std::vector<std::uint16_t> image_;
+  std::vector<Vec3> shifts_;
+  void group_by_first(int n);
   // Work arrays of the cell list, kept between builds to avoid reallocation.
   std::vector<int> cell_of_, cell_start_, cell_members_;
   Positions wrapped_;
