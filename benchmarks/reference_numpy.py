@@ -1,0 +1,73 @@
+"""An independent reference engine in NumPy + SciPy (cKDTree), the baseline the core is
+timed against in benchmark_core.py. Same model (V = k (d - r)^2), same FIRE 2.0 algorithm and
+parameters as cpp/include/forcehet/minimize.hpp, same stopping rule (max net force)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+
+def pairs(x, radii, box, skin):
+    """Half list (i, j) within 2 max(r) + skin under periodic boundaries."""
+    xw = np.mod(x, box)
+    tree = cKDTree(xw, boxsize=box)
+    ij = tree.query_pairs(2 * radii.max() + skin, output_type="ndarray")
+    return ij[:, 0], ij[:, 1]
+
+
+def energy_forces(x, radii, box, i, j, k=1.0):
+    """E and forces over the given pairs (minimum image)."""
+    d = x[j] - x[i]
+    d -= box * np.round(d / box)
+    r = np.sqrt(np.einsum("ij,ij->i", d, d))
+    dij = radii[i] + radii[j]
+    on = r < dij
+    h = dij[on] - r[on]
+    fv = (2 * k * h / r[on])[:, None] * d[on]
+    f = np.zeros_like(x)
+    np.add.at(f, j[on], fv)
+    np.subtract.at(f, i[on], fv)
+    return float(np.sum(k * h * h)), f
+
+
+def fire(x, radii, box, force_tol, max_steps, skin=0.1):
+    """FIRE 2.0 (semi-implicit Euler), Verlet list rebuilt at skin / 2 displacement."""
+    t0 = time.perf_counter()
+    x = x.copy()
+    v = np.zeros_like(x)
+    i, j = pairs(x, radii, box, skin)
+    x_ref = x.copy()
+    e, f = energy_forces(x, radii, box, i, j)
+    dt, alpha, n_pos, evals = 0.1, 0.25, 0, 1
+    dt_max, dt_min, n_delay = 0.5, 0.002, 20
+    step = 0
+    for step in range(1, max_steps + 1):
+        if np.sum(f * v) > 0:
+            n_pos += 1
+            if n_pos > n_delay:
+                dt, alpha = min(dt * 1.1, dt_max), alpha * 0.99
+        else:
+            n_pos = 0
+            if step >= n_delay:
+                dt = dt * 0.5 if dt * 0.5 >= dt_min else dt
+                alpha = 0.25
+            x -= 0.5 * dt * v
+            v[:] = 0
+        v += dt * f
+        fn = np.linalg.norm(f)
+        if fn > 0:
+            v = (1 - alpha) * v + alpha * np.linalg.norm(v) / fn * f
+        x += dt * v
+        if np.max(np.linalg.norm(x - x_ref, axis=1)) > 0.5 * skin:
+            i, j = pairs(x, radii, box, skin)
+            x_ref = x.copy()
+        e, f = energy_forces(x, radii, box, i, j)
+        evals += 1
+        if np.max(np.linalg.norm(f, axis=1)) <= force_tol:
+            break
+    fmax = float(np.max(np.linalg.norm(f, axis=1)))
+    return {"steps": step, "evaluations": evals, "energy": e, "max_force": fmax,
+            "converged": fmax <= force_tol, "wall_time": time.perf_counter() - t0}
