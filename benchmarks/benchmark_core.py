@@ -19,10 +19,9 @@ import numpy as np
 import scipy
 
 import forcehet as fh
-from forcehet import _core
-
-from _configs import vacancy_config
 import reference_numpy as ref
+from _configs import vacancy_config
+from forcehet import _core
 
 
 def main():

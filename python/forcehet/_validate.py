@@ -18,7 +18,8 @@ def real_array(value, name: str, shape: tuple, *, positive: bool = False) -> np.
     if arr.dtype.kind not in "iuf":
         raise ValueError(f"{name} must be an array of real numbers, got dtype {arr.dtype}")
     if arr.ndim != len(shape) or any(s not in (-1, a) for s, a in zip(shape, arr.shape)):
-        want = "(" + ", ".join("N" if s == -1 else str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
+        dims = ["N" if s == -1 else str(s) for s in shape]
+        want = "(" + ", ".join(dims) + ("," if len(dims) == 1 else "") + ")"
         raise ValueError(f"{name} must have shape {want}, got {arr.shape}")
     arr = np.ascontiguousarray(arr, dtype=np.float64)
     if not np.all(np.isfinite(arr)):

@@ -68,7 +68,8 @@ class MinimizeResult:
 
     def summary(self) -> dict:
         """Scalars of the result (everything but the packing and arrays), for storage."""
-        out = {k: getattr(self, k) for k in self.__dataclass_fields__ if k not in ("packing", "stress", "extra")}
+        skip = ("packing", "stress", "extra")
+        out = {k: getattr(self, k) for k in self.__dataclass_fields__ if k not in skip}
         out.update(self.extra)
         return out
 
@@ -96,7 +97,9 @@ def stop_criteria(ftol: float, force_tol: float, max_steps: int, progress_every:
     return stop
 
 
-def make_result(p: Packing, raw: dict, *, method, potential, k, ftol, force_tol, max_steps, extra=None):
+def make_result(
+    p: Packing, raw: dict, *, method, potential, k, ftol, force_tol, max_steps, extra=None
+):
     """MinimizeResult from the core's result dict; warns when it did not converge."""
     final = p.with_positions(raw["positions"])
     c = contacts(final, potential, k)
