@@ -62,6 +62,7 @@ def main():
                         "list_builds": r.list_builds}
     reference = ref.fire(p.positions, p.radii, p.box, force_tol, max_steps=20000)
     runs["reference_fire"] = reference
+    runs["reference_scipy_cg"] = ref.scipy_cg(p.positions, p.radii, p.box, force_tol)
     runs["fire_speedup_vs_reference"] = reference["wall_time"] / runs["fire"]["wall_time"]
     out["minimize"] = runs
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)

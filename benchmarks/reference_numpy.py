@@ -71,3 +71,29 @@ def fire(x, radii, box, force_tol, max_steps, skin=0.1):
     fmax = float(np.max(np.linalg.norm(f, axis=1)))
     return {"steps": step, "evaluations": evals, "energy": e, "max_force": fmax,
             "converged": fmax <= force_tol, "wall_time": time.perf_counter() - t0}
+
+
+def scipy_cg(x, radii, box, force_tol, max_iter=20000, skin=0.1):
+    """SciPy's nonlinear CG (scipy.optimize.minimize, method="CG") on the same energy; its
+    gtol is the max-norm of the gradient, compared here per component."""
+    from scipy.optimize import minimize
+
+    t0 = time.perf_counter()
+    state = {"ref": x.copy(), "pairs": pairs(x, radii, box, skin), "evals": 0}
+
+    def fun(flat):
+        y = flat.reshape(-1, 3)
+        if np.max(np.linalg.norm(y - state["ref"], axis=1)) > 0.5 * skin:
+            state["pairs"] = pairs(y, radii, box, skin)
+            state["ref"] = y.copy()
+        state["evals"] += 1
+        e, f = energy_forces(y, radii, box, *state["pairs"])
+        return e, -f.ravel()
+
+    res = minimize(fun, x.ravel(), jac=True, method="CG",
+                   options={"gtol": force_tol / np.sqrt(3), "maxiter": max_iter})
+    e, f = fun(res.x)
+    fmax = float(np.max(np.linalg.norm(f.reshape(-1, 3), axis=1)))
+    return {"steps": int(res.nit), "evaluations": state["evals"], "energy": e,
+            "max_force": fmax, "converged": fmax <= force_tol, "message": str(res.message),
+            "wall_time": time.perf_counter() - t0}

@@ -1,9 +1,43 @@
-"""The `forcehet` command line."""
+"""The `forcehet` command line.
+
+forcehet reproduce --scale quick|paper [--out DIR] [--workers N] [--scheduler ADDRESS]
+forcehet run PROTOCOL [options] | forcehet run --scene FILE.toml
+forcehet figures STORE [--out DIR]
+forcehet show STORE
+forcehet demo
+
+Bad input (an unknown scale, protocol or label, a store of another version or a corrupted
+file, a folder that cannot be written) ends with a one-line error and exit status 2; nothing
+already stored is lost.
+"""
 
 from __future__ import annotations
 
 import argparse
+import logging
+import os
 import sys
+from pathlib import Path
+
+log = logging.getLogger("forcehet")
+
+PROTOCOL_KINDS = ("vacancies", "bidisperse", "amorphous", "sediment", "sediment_amorphous",
+                  "glass", "melted_crystal")
+
+
+class UsageError(ValueError):
+    """A command-line problem reported as one line with exit status 2."""
+
+
+def _writable_dir(path: str) -> Path:
+    p = Path(path)
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise UsageError(f"--out {path}: cannot create the folder ({err.strerror})") from None
+    if not os.access(p, os.W_OK):
+        raise UsageError(f"--out {path}: the folder is not writable")
+    return p
 
 
 def _cmd_demo(args) -> int:
@@ -21,9 +55,136 @@ def _cmd_demo(args) -> int:
     return 0
 
 
+def _cmd_reproduce(args) -> int:
+    from .plan import SCALES
+    from .reproduce import reproduce
+
+    if args.scale not in SCALES:
+        raise UsageError(f"--scale must be one of {list(SCALES)}, got {args.scale!r}")
+    if args.workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    out = _writable_dir(args.out)
+    s = reproduce(args.scale, out, workers=args.workers, scheduler=args.scheduler,
+                  quiet=args.quiet)
+    print(f"{len(s['figures']) // 2} figures in {out / 'figures'}; summary in "
+          f"{out / 'summary.md'}")
+    if s["skipped"]:
+        for name, why in s["skipped"]:
+            print(f"forcehet: {name} not drawn: {why}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _scene_from_args(args) -> tuple:
+    if args.scene:
+        try:
+            import tomllib
+        except ModuleNotFoundError:  # Python < 3.11
+            import tomli as tomllib
+        try:
+            scene = tomllib.loads(Path(args.scene).read_text())
+        except (OSError, tomllib.TOMLDecodeError) as err:
+            raise UsageError(f"--scene {args.scene}: {err}") from None
+        kind = scene.pop("protocol", None)
+        return kind, scene
+    params = {k: v for k, v in (("cells", args.cells), ("n", args.n), ("label", args.label),
+                                ("fraction", args.fraction), ("phi", args.phi),
+                                ("seed", args.seed), ("method", args.method)) if v is not None}
+    return args.protocol, params
+
+
+def _cmd_run(args) -> int:
+    from .jobs import run_job
+    from .plan import Job
+    from .store import Store
+
+    kind, params = _scene_from_args(args)
+    if kind not in PROTOCOL_KINDS:
+        raise UsageError(f"protocol must be one of {list(PROTOCOL_KINDS)}, got {kind!r}")
+    label = params.get("label")
+    if label is not None:
+        from .labels import LABELS
+
+        if label not in LABELS:
+            raise UsageError(f"--label must be one of {list(LABELS)}, got {label!r}")
+    params.setdefault("seed", 0)
+    key = args.key or f"run/{kind}/{label or params.get('fraction', '')}/seed{params['seed']}"
+    rec = run_job(Job(key, kind, params))
+    obs = rec["observables"]
+    print(f"{key}: N = {rec['packing'].n}, z = {obs['z_mean']:.4f}, delta z = "
+          f"{obs['delta_z']:.4f}, rattlers = {obs['rattler_fraction']:.4f}, "
+          f"p = {obs['pressure']:.6e}, converged = {rec['relaxation'].get('converged')}")
+    if args.store:
+        with Store(args.store, mode="a") as store:
+            store.write(key, packing=rec["packing"], contacts=rec["contacts"],
+                        observables=obs, relaxation=rec["relaxation"],
+                        metadata=rec["metadata"])
+        print(f"stored as {key} in {args.store}")
+    return 0
+
+
+def _cmd_figures(args) -> int:
+    from .reproduce import draw
+
+    if not Path(args.store).is_file():
+        raise UsageError(f"store {args.store}: no such file")
+    out = _writable_dir(args.out or str(Path(args.store).parent))
+    s = draw(Path(args.store), out, {"scale": "from store", "version": "", "time": ""})
+    print(f"{len(s['figures']) // 2} figures in {out / 'figures'}")
+    return 1 if s["skipped"] else 0
+
+
+def _cmd_show(args) -> int:
+    from .store import Store
+
+    if not Path(args.store).is_file():
+        raise UsageError(f"store {args.store}: no such file")
+    with Store(args.store, mode="r") as store:
+        keys = list(store.keys())
+        print(f"{args.store}: {len(keys)} configurations")
+        for key in keys:
+            meta = store.metadata_of(key)
+            print(f"  {key}  kind={meta.get('kind')}  seed={meta.get('seed')}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="forcehet", description=__doc__)
+    ap = argparse.ArgumentParser(prog="forcehet", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quiet", action="store_true", help="no progress bars, warnings only")
+    ap.add_argument("--verbose", action="store_true", help="debug logging")
     sub = ap.add_subparsers(dest="command", required=True)
+
+    r = sub.add_parser("reproduce", help="every configuration, all ten figures, the summary")
+    r.add_argument("--scale", default="quick", help="quick (minutes) or paper (the study's sizes)")
+    r.add_argument("--out", default="results", help="output folder (default: results)")
+    r.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    r.add_argument("--scheduler", default=None, help="Dask scheduler address")
+    r.set_defaults(func=_cmd_reproduce)
+
+    u = sub.add_parser("run", help="one protocol, one configuration")
+    u.add_argument("protocol", nargs="?", help=", ".join(PROTOCOL_KINDS))
+    u.add_argument("--scene", help="a TOML file with protocol = ... and its parameters")
+    u.add_argument("--cells", type=int)
+    u.add_argument("--n", type=int)
+    u.add_argument("--label")
+    u.add_argument("--fraction", type=float)
+    u.add_argument("--phi", type=float)
+    u.add_argument("--seed", type=int)
+    u.add_argument("--method", choices=["fire", "cg", "md"])
+    u.add_argument("--store", help="HDF5 store to add the result to")
+    u.add_argument("--key", help="store key (default derived from the parameters)")
+    u.set_defaults(func=_cmd_run)
+
+    f = sub.add_parser("figures", help="redraw the figures from a store without recomputing")
+    f.add_argument("store")
+    f.add_argument("--out", default=None)
+    f.set_defaults(func=_cmd_figures)
+
+    s = sub.add_parser("show", help="list what a store holds")
+    s.add_argument("store")
+    s.set_defaults(func=_cmd_show)
+
     d = sub.add_parser("demo", help="an fcc crystal with vacancies, minimised, summarised")
     d.add_argument("--cells", type=int, default=6)
     d.add_argument("--fraction", type=float, default=0.03)
@@ -35,9 +196,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    level = logging.DEBUG if args.verbose else logging.WARNING if args.quiet else logging.INFO
+    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
     try:
         return args.func(args)
-    except ValueError as err:
+    except (ValueError, OSError) as err:
         print(f"forcehet: error: {err}", file=sys.stderr)
         return 2
 

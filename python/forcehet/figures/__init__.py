@@ -1,0 +1,42 @@
+"""The study's ten figures, drawn from a store alone (no recomputation).
+
+`draw_all(store, out)` writes fig01..fig10 as PNG and PDF and returns their paths and the
+fitted numbers the summary reports.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+from .data import StudyData
+from .dynamics import fig7, fig8
+from .forces import fig4, fig5, peak_table
+from .structure import delta_z_table, fig1, fig2, fig3, fig6, weak_regime_slope
+from .vibrations import fig9, fig10, relative_table
+
+log = logging.getLogger(__name__)
+
+
+def draw_all(store, out) -> dict:
+    """Draw every figure whose data the store holds; returns {"paths", "fits", "skipped"}."""
+    data = StudyData(store)
+    out = Path(out)
+    paths, skipped, fits = [], [], {}
+    for name, fn in (("fig1", fig1), ("fig2", fig2), ("fig3", fig3), ("fig4", fig4),
+                     ("fig5", fig5), ("fig6", fig6), ("fig7", fig7), ("fig8", fig8),
+                     ("fig9", fig9), ("fig10", fig10)):
+        try:
+            result = fn(data, out)
+        except (KeyError, ValueError, IndexError) as err:
+            log.warning("%s not drawn: %s", name, err)
+            skipped.append((name, str(err)))
+            continue
+        if name == "fig10":
+            result, fits["fig10"] = result
+        paths.extend(result)
+    return {"paths": paths, "fits": fits, "skipped": skipped, "data": data}
+
+
+__all__ = ["StudyData", "delta_z_table", "draw_all", "peak_table", "relative_table",
+           "weak_regime_slope"]
