@@ -1,0 +1,195 @@
+"""The normal contact force distribution P(f), f = F / <F>, and the Gaussian fit to its
+primary peak (physics.md, "Observables"; the study's Fig. 5).
+
+Binning. Linear bins have width LIN_WIDTH = 1 / 25.5 (so that f = 1, the fcc value, sits at a
+bin centre) from f = 0 to past the largest f. The bins for a log axis are logarithmically
+spaced in f from LOG_MIN (or the smallest f) to the largest f, LOG_BINS_PER_DECADE a decade;
+they resolve the many small forces of the disordered packings. Both densities are per unit
+f, normalised to unit area: sum(density * width) = 1 over the forces that fall in the bins
+(every force, for the linear bins); empty bins have density 0.
+
+Gaussian fit (window rule). On a histogram of bin width h = 2 IQR(f) n^(-1/3)
+(Freedman-Diaconis), clipped to [FIT_WIDTH_MIN, LIN_WIDTH], the peak bin is the maximum of
+the three-bin running mean; the window is the contiguous run of bins around it whose running
+mean stays at or above half the peak, widened to at least 2 bins each side. A Gaussian
+A exp(-(f - f_peak)^2 / (2 s^2)) is fitted by scipy.optimize.curve_fit to the densities in the
+window, weighted by their Poisson errors (absolute_sigma), and the standard errors of f_peak
+and s are the square roots of the covariance diagonal. When the window holds fewer than
+5 populated bins (a delta peak such as fcc's), f_peak and s are the mean and standard
+deviation of the forces in the window, with errors s / sqrt(n) and s / sqrt(2 (n - 1)).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import curve_fit
+
+from .._validate import real_array, real_number
+
+LIN_WIDTH = 1.0 / 25.5
+LOG_BINS_PER_DECADE = 10
+LOG_MIN = 1e-4
+FIT_WIDTH_MIN = 1e-3
+
+
+def _positive_forces(forces) -> np.ndarray:
+    f = real_array(forces, "forces", (-1,))
+    if f.size and np.any(f <= 0):
+        raise ValueError("forces must be > 0 (contact force magnitudes)")
+    return f
+
+
+def _density(f: np.ndarray, edges: np.ndarray):
+    counts, _ = np.histogram(f, bins=edges)
+    width = np.diff(edges)
+    total = counts.sum()
+    density = counts / (total * width) if total else np.zeros(width.size)
+    return counts, density
+
+
+def force_distribution(forces, mean: float | None = None, *, lin_width: float = LIN_WIDTH,
+                       log_bins_per_decade: int = LOG_BINS_PER_DECADE,
+                       log_min: float | None = None) -> dict:
+    """P(f) of one set of contact forces on linear and logarithmic bins.
+
+    Args:
+        forces: (C,) contact force magnitudes F > 0 (units k d0), rattlers' contacts removed.
+        mean: <F> to normalise by; default the mean of `forces` (per configuration).
+        lin_width: width of the linear bins in f.
+        log_bins_per_decade: bins a decade of f on the log bins.
+        log_min: lowest edge of the log bins; default min(LOG_MIN, smallest f).
+
+    Returns:
+        dict: "f" (C,) the normalised forces F / <F>; "f_mean" <F> (k d0);
+        "pf_lin_edges", "pf_lin_centres", "pf_lin_counts", "pf_lin_density";
+        "pf_log_edges", "pf_log_centres" (geometric centres), "pf_log_counts",
+        "pf_log_density" (per unit f).
+    """
+    f_raw = _positive_forces(forces)
+    if f_raw.size == 0:
+        raise ValueError("forces: need at least one contact force")
+    f_mean = float(f_raw.mean()) if mean is None else real_number(mean, "mean", low=0.0,
+                                                                  low_open=True)
+    lin_width = real_number(lin_width, "lin_width", low=0.0, low_open=True)
+    f = f_raw / f_mean
+    n_lin = int(np.floor(f.max() / lin_width)) + 1
+    lin_edges = lin_width * np.arange(n_lin + 1)
+    lin_counts, lin_density = _density(f, lin_edges)
+    lo = min(LOG_MIN, float(f.min())) if log_min is None else real_number(
+        log_min, "log_min", low=0.0, low_open=True)
+    hi = float(f.max()) * (1.0 + 1e-12)
+    decades = max(np.log10(hi / lo), 1.0 / log_bins_per_decade)
+    n_log = max(1, int(np.ceil(decades * log_bins_per_decade)))
+    log_edges = np.logspace(np.log10(lo), np.log10(lo) + n_log / log_bins_per_decade, n_log + 1)
+    log_counts, log_density = _density(f, log_edges)
+    return {
+        "f": f,
+        "f_mean": f_mean,
+        "pf_lin_edges": lin_edges,
+        "pf_lin_centres": 0.5 * (lin_edges[1:] + lin_edges[:-1]),
+        "pf_lin_counts": lin_counts,
+        "pf_lin_density": lin_density,
+        "pf_log_edges": log_edges,
+        "pf_log_centres": np.sqrt(log_edges[1:] * log_edges[:-1]),
+        "pf_log_counts": log_counts,
+        "pf_log_density": log_density,
+    }
+
+
+def _gauss(x, a, mu, s):
+    return a * np.exp(-0.5 * ((x - mu) / s) ** 2)
+
+
+def _window(f: np.ndarray):
+    q75, q25 = np.percentile(f, [75, 25])
+    h = float(np.clip(2.0 * (q75 - q25) * f.size ** (-1.0 / 3.0), FIT_WIDTH_MIN, LIN_WIDTH))
+    edges = h * np.arange(int(np.floor(f.max() / h)) + 2)
+    counts, _ = np.histogram(f, bins=edges)
+    smooth = np.convolve(counts, np.ones(3) / 3.0, mode="same")
+    peak = int(np.argmax(smooth))
+    lo = hi = peak
+    while lo > 0 and smooth[lo - 1] >= 0.5 * smooth[peak]:
+        lo -= 1
+    while hi < counts.size - 1 and smooth[hi + 1] >= 0.5 * smooth[peak]:
+        hi += 1
+    lo, hi = max(0, min(lo, peak - 2)), min(counts.size - 1, max(hi, peak + 2))
+    return edges, counts, lo, hi, h
+
+
+def gaussian_peak_fit(f, window: tuple | None = None) -> dict:
+    """Gaussian fit to the primary peak of P(f) (window rule in the module docstring).
+
+    Args:
+        f: (C,) normalised forces F / <F> (or any positive sample).
+        window: (lo, hi) to fit on instead of the automatic window; it is then binned with
+            the same width rule.
+
+    Returns:
+        dict: "f_peak", "f_peak_err", "s", "s_err" (in units of f), "fit_window" (2,) the
+        (lo, hi) range fitted, "fit_points" number of bins (or forces, in the fallback)
+        used, "fit_gaussian" 1 for a curve_fit Gaussian, 0 for the moments fallback.
+    """
+    f = _positive_forces(f)
+    if f.size < 2:
+        raise ValueError("f: need at least two forces to fit a peak")
+    edges, counts, lo, hi, h = _window(f)
+    if window is not None:
+        wlo, whi = (real_number(w, "window", low=0.0) for w in window)
+        if not whi > wlo:
+            raise ValueError(f"window must be (lo, hi) with hi > lo, got {window!r}")
+        lo = int(np.clip(np.floor(wlo / h), 0, counts.size - 1))
+        hi = int(np.clip(np.ceil(whi / h) - 1, lo, counts.size - 1))
+    w_lo, w_hi = float(edges[lo]), float(edges[hi + 1])
+    sel = counts[lo : hi + 1]
+    centres = 0.5 * (edges[lo : hi + 1] + edges[lo + 1 : hi + 2])
+    inside = f[(f >= w_lo) & (f < w_hi)]
+    if np.count_nonzero(sel) >= 5:
+        density = sel / (f.size * h)
+        sigma = np.sqrt(np.maximum(sel, 1)) / (f.size * h)
+        mu0 = float(inside.mean())
+        s0 = max(float(inside.std()), h)
+        p, cov = curve_fit(_gauss, centres, density, p0=(density.max(), mu0, s0), sigma=sigma,
+                           absolute_sigma=True, maxfev=10000)
+        err = np.sqrt(np.diag(cov))
+        return {"f_peak": float(p[1]), "f_peak_err": float(err[1]), "s": float(abs(p[2])),
+                "s_err": float(err[2]), "fit_window": np.array([w_lo, w_hi]),
+                "fit_points": int(sel.size), "fit_gaussian": 1}
+    n = inside.size
+    s = float(inside.std(ddof=1)) if n > 1 else 0.0
+    return {"f_peak": float(inside.mean()), "f_peak_err": s / np.sqrt(n),
+            "s": s, "s_err": s / np.sqrt(2.0 * (n - 1)) if n > 1 else 0.0,
+            "fit_window": np.array([w_lo, w_hi]), "fit_points": int(n), "fit_gaussian": 0}
+
+
+def pooled_force_distribution(force_arrays, normalise: str = "configuration", **binning) -> dict:
+    """P(f) of an ensemble: the forces of several configurations pooled into one histogram.
+
+    Args:
+        force_arrays: sequence of (C_k,) contact force arrays, one per configuration.
+        normalise: "configuration" (default): each configuration's forces are divided by
+            its own <F> before pooling; "ensemble": all by the mean over every contact of
+            the ensemble.
+        **binning: lin_width, log_bins_per_decade, log_min of force_distribution.
+
+    Returns:
+        the dict of force_distribution over the pooled f (with "f_mean" the ensemble mean
+        <F>, in k d0), plus the Gaussian peak fit keys of gaussian_peak_fit, "normalise"
+        and "n_configurations".
+    """
+    arrays = [_positive_forces(a) for a in force_arrays]
+    if not arrays or any(a.size == 0 for a in arrays):
+        raise ValueError("force_arrays: need at least one non-empty force array")
+    if normalise not in ("configuration", "ensemble"):
+        raise ValueError(f"normalise must be 'configuration' or 'ensemble', got {normalise!r}")
+    pooled = np.concatenate(arrays)
+    ensemble_mean = float(pooled.mean())
+    if normalise == "configuration":
+        pooled = np.concatenate([a / a.mean() for a in arrays])
+        out = force_distribution(pooled, mean=1.0, **binning)
+    else:
+        out = force_distribution(pooled, mean=ensemble_mean, **binning)
+    out["f_mean"] = ensemble_mean
+    out.update(gaussian_peak_fit(out["f"]))
+    out["normalise"] = normalise
+    out["n_configurations"] = len(arrays)
+    return out
