@@ -3,8 +3,8 @@ primary peak (physics.md, "Observables"; the study's Fig. 5).
 
 Binning. Linear bins have width LIN_WIDTH = 1 / 25.5 (so that f = 1, the fcc value, sits at a
 bin centre) from f = 0 to past the largest f. The bins for a log axis are logarithmically
-spaced in f from LOG_MIN (or the smallest f) to the largest f, LOG_BINS_PER_DECADE a decade;
-they resolve the many small forces of the disordered packings. Both densities are per unit
+spaced in f from LOG_MIN (or the smallest f) to the largest f, LOG_BINS_PER_DECADE a decade,
+on a fixed grid with the powers of ten (f = 1 among them) at bin centres; they resolve the many small forces of the disordered packings. Both densities are per unit
 f, normalised to unit area: sum(density * width) = 1 over the forces that fall in the bins
 (every force, for the linear bins); empty bins have density 0.
 
@@ -15,16 +15,19 @@ mean stays at or above half the peak, widened to at least 2 bins each side. A Ga
 A exp(-(f - f_peak)^2 / (2 s^2)) is fitted by scipy.optimize.curve_fit to the densities in the
 window, weighted by their Poisson errors (absolute_sigma), and the standard errors of f_peak
 and s are the square roots of the covariance diagonal. When the window holds fewer than
-5 populated bins (a delta peak such as fcc's), f_peak and s are the mean and standard
+5 populated bins (a delta peak such as fcc's), or the fit fails (no peak, or a fitted
+centre outside the window), f_peak and s are the mean and standard
 deviation of the forces in the window, with errors s / sqrt(n) and s / sqrt(2 (n - 1)).
 """
 
 from __future__ import annotations
 
-import numpy as np
-from scipy.optimize import curve_fit
+import warnings
 
-from .._validate import real_array, real_number
+import numpy as np
+from scipy.optimize import OptimizeWarning, curve_fit
+
+from .._validate import integer, real_array, real_number
 
 LIN_WIDTH = 1.0 / 25.5
 LOG_BINS_PER_DECADE = 10
@@ -77,10 +80,12 @@ def force_distribution(forces, mean: float | None = None, *, lin_width: float = 
     lin_counts, lin_density = _density(f, lin_edges)
     lo = min(LOG_MIN, float(f.min())) if log_min is None else real_number(
         log_min, "log_min", low=0.0, low_open=True)
-    hi = float(f.max()) * (1.0 + 1e-12)
-    decades = max(np.log10(hi / lo), 1.0 / log_bins_per_decade)
-    n_log = max(1, int(np.ceil(decades * log_bins_per_decade)))
-    log_edges = np.logspace(np.log10(lo), np.log10(lo) + n_log / log_bins_per_decade, n_log + 1)
+    hi = float(f.max())
+    # A fixed grid with the powers of ten (f = 1 among them) at bin centres.
+    bpd = integer(log_bins_per_decade, "log_bins_per_decade", low=1)
+    k_lo = int(np.floor(np.log10(lo) * bpd - 0.5))
+    k_hi = max(int(np.floor(np.log10(hi) * bpd - 0.5)) + 1, k_lo + 1)
+    log_edges = 10.0 ** ((np.arange(k_lo, k_hi + 1) + 0.5) / bpd)
     log_counts, log_density = _density(f, log_edges)
     return {
         "f": f,
@@ -143,14 +148,22 @@ def gaussian_peak_fit(f, window: tuple | None = None) -> dict:
     sel = counts[lo : hi + 1]
     centres = 0.5 * (edges[lo : hi + 1] + edges[lo + 1 : hi + 2])
     inside = f[(f >= w_lo) & (f < w_hi)]
+    ok = False
     if np.count_nonzero(sel) >= 5:
         density = sel / (f.size * h)
         sigma = np.sqrt(np.maximum(sel, 1)) / (f.size * h)
         mu0 = float(inside.mean())
         s0 = max(float(inside.std()), h)
-        p, cov = curve_fit(_gauss, centres, density, p0=(density.max(), mu0, s0), sigma=sigma,
-                           absolute_sigma=True, maxfev=10000)
-        err = np.sqrt(np.diag(cov))
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("error", OptimizeWarning)
+                p, cov = curve_fit(_gauss, centres, density, p0=(density.max(), mu0, s0),
+                                   sigma=sigma, absolute_sigma=True, maxfev=10000)
+            err = np.sqrt(np.diag(cov))
+            ok = bool(np.all(np.isfinite(err)) and w_lo <= p[1] <= w_hi)
+        except (RuntimeError, OptimizeWarning):
+            ok = False  # no Gaussian peak here: fall back to the moments below
+    if ok:
         return {"f_peak": float(p[1]), "f_peak_err": float(err[1]), "s": float(abs(p[2])),
                 "s_err": float(err[2]), "fit_window": np.array([w_lo, w_hi]),
                 "fit_points": int(sel.size), "fit_gaussian": 1}
