@@ -72,5 +72,5 @@ def test_z_mean_and_pz_against_numpy():
 
 
 def test_bad_input():
-    with pytest.raises(ValueError, match="Packing or forcehet.Contacts"):
+    with pytest.raises(ValueError, match=r"Packing or forcehet\.Contacts"):
         analysis.coordination(np.zeros((3, 3)))

@@ -34,10 +34,30 @@ def test_dicts_skip_ragged_arrays():
         analysis.ensemble_mean([np.ones(2), np.ones(3)])
 
 
-REQUIRED = ["z_mean", "delta_z", "rattler_fraction", "n_contacts", "pz_values", "pz_prob",
-            "theta_centres", "theta_density", "forces", "f_mean", "pf_lin_centres",
-            "pf_lin_density", "pf_log_centres", "pf_log_density", "f_peak", "f_peak_err", "s",
-            "s_err", "fit_window", "pressure", "energy_per_particle", "particle_pressure"]
+REQUIRED = [
+    "z_mean",
+    "delta_z",
+    "rattler_fraction",
+    "n_contacts",
+    "pz_values",
+    "pz_prob",
+    "theta_centres",
+    "theta_density",
+    "forces",
+    "f_mean",
+    "pf_lin_centres",
+    "pf_lin_density",
+    "pf_log_centres",
+    "pf_log_density",
+    "f_peak",
+    "f_peak_err",
+    "s",
+    "s_err",
+    "fit_window",
+    "pressure",
+    "energy_per_particle",
+    "particle_pressure",
+]
 
 
 def test_observe_fcc_reference_values_and_plain_types():

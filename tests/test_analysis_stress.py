@@ -22,8 +22,9 @@ def test_particle_stress_sums_to_the_virial():
     c = fh.contacts(p)
     s = analysis.particle_stress(p, c)
     v = p.volume / p.n
-    backbone = np.einsum("c,ca,cb->ab", c.force[c.backbone], c.normal[c.backbone],
-                         c.branch[c.backbone])
+    backbone = np.einsum(
+        "c,ca,cb->ab", c.force[c.backbone], c.normal[c.backbone], c.branch[c.backbone]
+    )
     np.testing.assert_allclose(v * s.sum(axis=0), backbone, rtol=1e-12, atol=1e-16)
     if c.n_rattlers == 0:
         np.testing.assert_allclose(s.sum(axis=0) * v, fh.evaluate(p)["virial"], rtol=1e-10)

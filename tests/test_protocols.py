@@ -15,8 +15,20 @@ P_FCC = 3.8694006206e-3
 
 def test_labels_are_the_study_fractions():
     assert list(LABELS) == [f"C{k}" for k in range(1, 13)]
-    assert list(LABELS.values()) == [0.006, 0.012, 0.018, 0.024, 0.030, 0.06, 0.09, 0.12,
-                                     0.15, 0.18, 0.24, 0.36]
+    assert list(LABELS.values()) == [
+        0.006,
+        0.012,
+        0.018,
+        0.024,
+        0.030,
+        0.06,
+        0.09,
+        0.12,
+        0.15,
+        0.18,
+        0.24,
+        0.36,
+    ]
     assert WEAK_LABELS == tuple(f"C{k}" for k in range(1, 8))
 
 

@@ -20,8 +20,8 @@ import numpy as np
 
 from ._validate import integer, real_number
 from .contacts import contacts
-from .lattice import fcc, random_packing
 from .labels import fraction_of
+from .lattice import fcc, random_packing
 from .minimize import DEFAULT_FTOL, MinimizeResult, minimize
 from .packing import Packing
 
@@ -113,8 +113,9 @@ def _choose(cells, fraction, label, phi, seed):
     rng = np.random.default_rng(seed)
     selected = np.sort(rng.choice(crystal.n, size=n_sel, replace=False))
     cells_param = cells if np.ndim(cells) == 0 else [int(c) for c in cells]
-    params = dict(cells=cells_param, fraction=fraction, label=label, phi=phi, seed=seed,
-                  n_initial=crystal.n)
+    params = dict(
+        cells=cells_param, fraction=fraction, label=label, phi=phi, seed=seed, n_initial=crystal.n
+    )
     return crystal, selected, params
 
 
@@ -178,8 +179,12 @@ def bidisperse(
     radii[selected] *= 1.0 - shrink
     initial = Packing(crystal.positions, radii, crystal.box, crystal.periodic)
     initial = initial.with_phi(params["phi"])
-    params.update(protocol="bidisperse", shrink=shrink, n_resized=int(selected.size),
-                  n_removed=int(selected.size))
+    params.update(
+        protocol="bidisperse",
+        shrink=shrink,
+        n_resized=int(selected.size),
+        n_removed=int(selected.size),
+    )
     return _finish("bidisperse", initial, params, method, ftol, minimize_kwargs, selected)
 
 
@@ -208,8 +213,16 @@ def amorphous(
     phi = real_number(phi, "phi", low=0.0, high=1.0, low_open=True, high_open=True)
     seed = integer(seed, "seed", low=0)
     initial = random_packing(n, phi, seed)
-    params = dict(protocol="amorphous", n=n, phi=phi, seed=seed, label=None, fraction=0.0,
-                  n_removed=0, n_initial=n)
+    params = dict(
+        protocol="amorphous",
+        n=n,
+        phi=phi,
+        seed=seed,
+        label=None,
+        fraction=0.0,
+        n_removed=0,
+        n_initial=n,
+    )
     return _finish("amorphous", initial, params, method, ftol, minimize_kwargs, [])
 
 

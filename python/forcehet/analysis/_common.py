@@ -10,7 +10,9 @@ def as_contacts(obj, contacts_: Contacts | None = None) -> Contacts:
     """The Contacts of `obj` (a Packing or Contacts); `contacts_` when already computed."""
     if contacts_ is not None:
         if not isinstance(contacts_, Contacts):
-            raise ValueError(f"contacts must be a forcehet.Contacts, got {type(contacts_).__name__}")
+            raise ValueError(
+                f"contacts must be a forcehet.Contacts, got {type(contacts_).__name__}"
+            )
         return contacts_
     if isinstance(obj, Contacts):
         return obj

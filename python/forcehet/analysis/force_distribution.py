@@ -4,9 +4,10 @@ primary peak (physics.md, "Observables"; the study's Fig. 5).
 Binning. Linear bins have width LIN_WIDTH = 1 / 25.5 (so that f = 1, the fcc value, sits at a
 bin centre) from f = 0 to past the largest f. The bins for a log axis are logarithmically
 spaced in f from LOG_MIN (or the smallest f) to the largest f, LOG_BINS_PER_DECADE a decade,
-on a fixed grid with the powers of ten (f = 1 among them) at bin centres; they resolve the many small forces of the disordered packings. Both densities are per unit
-f, normalised to unit area: sum(density * width) = 1 over the forces that fall in the bins
-(every force, for the linear bins); empty bins have density 0.
+on a fixed grid with the powers of ten (f = 1 among them) at bin centres; they resolve the
+many small forces of the disordered packings. Both densities are per unit f, normalised to
+unit area: sum(density * width) = 1 over the forces that fall in the bins (every force, for
+the linear bins); empty bins have density 0.
 
 Gaussian fit (window rule). On a histogram of bin width h = 2 IQR(f) n^(-1/3)
 (Freedman-Diaconis), clipped to [FIT_WIDTH_MIN, LIN_WIDTH], the peak bin is the maximum of
@@ -50,9 +51,14 @@ def _density(f: np.ndarray, edges: np.ndarray):
     return counts, density
 
 
-def force_distribution(forces, mean: float | None = None, *, lin_width: float = LIN_WIDTH,
-                       log_bins_per_decade: int = LOG_BINS_PER_DECADE,
-                       log_min: float | None = None) -> dict:
+def force_distribution(
+    forces,
+    mean: float | None = None,
+    *,
+    lin_width: float = LIN_WIDTH,
+    log_bins_per_decade: int = LOG_BINS_PER_DECADE,
+    log_min: float | None = None,
+) -> dict:
     """P(f) of one set of contact forces on linear and logarithmic bins.
 
     Args:
@@ -71,15 +77,19 @@ def force_distribution(forces, mean: float | None = None, *, lin_width: float = 
     f_raw = _positive_forces(forces)
     if f_raw.size == 0:
         raise ValueError("forces: need at least one contact force")
-    f_mean = float(f_raw.mean()) if mean is None else real_number(mean, "mean", low=0.0,
-                                                                  low_open=True)
+    f_mean = (
+        float(f_raw.mean()) if mean is None else real_number(mean, "mean", low=0.0, low_open=True)
+    )
     lin_width = real_number(lin_width, "lin_width", low=0.0, low_open=True)
     f = f_raw / f_mean
     n_lin = int(np.floor(f.max() / lin_width)) + 1
     lin_edges = lin_width * np.arange(n_lin + 1)
     lin_counts, lin_density = _density(f, lin_edges)
-    lo = min(LOG_MIN, float(f.min())) if log_min is None else real_number(
-        log_min, "log_min", low=0.0, low_open=True)
+    lo = (
+        min(LOG_MIN, float(f.min()))
+        if log_min is None
+        else real_number(log_min, "log_min", low=0.0, low_open=True)
+    )
     hi = float(f.max())
     # A fixed grid with the powers of ten (f = 1 among them) at bin centres.
     bpd = integer(log_bins_per_decade, "log_bins_per_decade", low=1)
@@ -157,21 +167,40 @@ def gaussian_peak_fit(f, window: tuple | None = None) -> dict:
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("error", OptimizeWarning)
-                p, cov = curve_fit(_gauss, centres, density, p0=(density.max(), mu0, s0),
-                                   sigma=sigma, absolute_sigma=True, maxfev=10000)
+                p, cov = curve_fit(
+                    _gauss,
+                    centres,
+                    density,
+                    p0=(density.max(), mu0, s0),
+                    sigma=sigma,
+                    absolute_sigma=True,
+                    maxfev=10000,
+                )
             err = np.sqrt(np.diag(cov))
             ok = bool(np.all(np.isfinite(err)) and w_lo <= p[1] <= w_hi)
         except (RuntimeError, OptimizeWarning):
             ok = False  # no Gaussian peak here: fall back to the moments below
     if ok:
-        return {"f_peak": float(p[1]), "f_peak_err": float(err[1]), "s": float(abs(p[2])),
-                "s_err": float(err[2]), "fit_window": np.array([w_lo, w_hi]),
-                "fit_points": int(sel.size), "fit_gaussian": 1}
+        return {
+            "f_peak": float(p[1]),
+            "f_peak_err": float(err[1]),
+            "s": float(abs(p[2])),
+            "s_err": float(err[2]),
+            "fit_window": np.array([w_lo, w_hi]),
+            "fit_points": int(sel.size),
+            "fit_gaussian": 1,
+        }
     n = inside.size
     s = float(inside.std(ddof=1)) if n > 1 else 0.0
-    return {"f_peak": float(inside.mean()), "f_peak_err": s / np.sqrt(n),
-            "s": s, "s_err": s / np.sqrt(2.0 * (n - 1)) if n > 1 else 0.0,
-            "fit_window": np.array([w_lo, w_hi]), "fit_points": int(n), "fit_gaussian": 0}
+    return {
+        "f_peak": float(inside.mean()),
+        "f_peak_err": s / np.sqrt(n),
+        "s": s,
+        "s_err": s / np.sqrt(2.0 * (n - 1)) if n > 1 else 0.0,
+        "fit_window": np.array([w_lo, w_hi]),
+        "fit_points": int(n),
+        "fit_gaussian": 0,
+    }
 
 
 def pooled_force_distribution(force_arrays, normalise: str = "configuration", **binning) -> dict:

@@ -14,8 +14,14 @@ from .rdf import radial_distribution
 from .stress import particle_pressure
 
 
-def observe(packing: Packing, contacts=None, *, theta_bins: int = THETA_BINS,
-            r_max: float | None = None, rdf_bins: int | None = None) -> dict:
+def observe(
+    packing: Packing,
+    contacts=None,
+    *,
+    theta_bins: int = THETA_BINS,
+    r_max: float | None = None,
+    rdf_bins: int | None = None,
+) -> dict:
     """All structural and force observables of one packing (rattlers removed throughout).
 
     Args:
@@ -45,23 +51,54 @@ def observe(packing: Packing, contacts=None, *, theta_bins: int = THETA_BINS,
     coord = coordination(c)
     out.update(coord)
     ang = contact_angles(c, nbins=theta_bins)
-    out.update({k: ang[k] for k in ("theta_centres", "theta_density", "theta_counts",
-                                    "n_angle_pairs")})
+    out.update(
+        {k: ang[k] for k in ("theta_centres", "theta_density", "theta_counts", "n_angle_pairs")}
+    )
     f = np.asarray(c.force)[np.asarray(c.backbone)]
     out["forces"] = f
     if f.size:
         pf = force_distribution(f)
-        out.update({k: pf[k] for k in ("f_mean", "pf_lin_centres", "pf_lin_density",
-                                       "pf_log_centres", "pf_log_density")})
-        out.update(gaussian_peak_fit(pf["f"]) if f.size > 1 else {
-            "f_peak": 1.0, "f_peak_err": 0.0, "s": 0.0, "s_err": 0.0,
-            "fit_window": np.array([1.0, 1.0]), "fit_points": 1, "fit_gaussian": 0})
+        out.update(
+            {
+                k: pf[k]
+                for k in (
+                    "f_mean",
+                    "pf_lin_centres",
+                    "pf_lin_density",
+                    "pf_log_centres",
+                    "pf_log_density",
+                )
+            }
+        )
+        out.update(
+            gaussian_peak_fit(pf["f"])
+            if f.size > 1
+            else {
+                "f_peak": 1.0,
+                "f_peak_err": 0.0,
+                "s": 0.0,
+                "s_err": 0.0,
+                "fit_window": np.array([1.0, 1.0]),
+                "fit_points": 1,
+                "fit_gaussian": 0,
+            }
+        )
     else:
         empty = np.zeros(0)
-        out.update(f_mean=0.0, pf_lin_centres=empty, pf_lin_density=empty, pf_log_centres=empty,
-                   pf_log_density=empty, f_peak=np.nan, f_peak_err=np.nan, s=np.nan,
-                   s_err=np.nan, fit_window=np.array([np.nan, np.nan]), fit_points=0,
-                   fit_gaussian=0)
+        out.update(
+            f_mean=0.0,
+            pf_lin_centres=empty,
+            pf_lin_density=empty,
+            pf_log_centres=empty,
+            pf_log_density=empty,
+            f_peak=np.nan,
+            f_peak_err=np.nan,
+            s=np.nan,
+            s_err=np.nan,
+            fit_window=np.array([np.nan, np.nan]),
+            fit_points=0,
+            fit_gaussian=0,
+        )
     ev = evaluate(packing)
     out["pressure"] = float(np.trace(ev["virial"]) / (3.0 * packing.volume))
     pp = particle_pressure(packing, c)

@@ -14,8 +14,9 @@ RDF_WIDTH = 0.01
 RDF_RMAX = 5.0
 
 
-def radial_distribution(packing: Packing, r_max: float | None = None, nbins: int | None = None,
-                        keep=None) -> dict:
+def radial_distribution(
+    packing: Packing, r_max: float | None = None, nbins: int | None = None, keep=None
+) -> dict:
     """g(r) of the particles selected by `keep`, minimum image in a periodic box.
 
     The pair histogram (every unordered pair once, cell list) runs in the core.
@@ -36,17 +37,20 @@ def radial_distribution(packing: Packing, r_max: float | None = None, nbins: int
     if not all(packing.periodic):
         raise ValueError("packing: g(r) needs a box periodic along x, y and z")
     half = 0.5 * float(np.min(packing.box))
-    r_max = min(RDF_RMAX, half) if r_max is None else real_number(
-        r_max, "r_max", low=0.0, high=half, low_open=True)
-    nbins = max(1, int(round(r_max / RDF_WIDTH))) if nbins is None else integer(
-        nbins, "nbins", low=1)
+    r_max = (
+        min(RDF_RMAX, half)
+        if r_max is None
+        else real_number(r_max, "r_max", low=0.0, high=half, low_open=True)
+    )
+    nbins = max(1, round(r_max / RDF_WIDTH)) if nbins is None else integer(nbins, "nbins", low=1)
     if keep is None:
         keep = np.ones(packing.n, dtype=bool)
     keep = np.ascontiguousarray(keep, dtype=bool)
     if keep.shape != (packing.n,):
         raise ValueError(f"keep must have shape ({packing.n},), got {keep.shape}")
-    counts = _core.pair_distance_histogram(packing.positions, keep, packing.box, packing.periodic,
-                                           r_max, nbins)
+    counts = _core.pair_distance_histogram(
+        packing.positions, keep, packing.box, packing.periodic, r_max, nbins
+    )
     m = int(keep.sum())
     edges = np.linspace(0.0, r_max, nbins + 1)
     shell = 4.0 * np.pi / 3.0 * (edges[1:] ** 3 - edges[:-1] ** 3)

@@ -40,8 +40,11 @@ def particle_stress(packing, contacts=None, volume=None) -> np.ndarray:
         (N, 3, 3) float64, k / d0; zero for rattlers.
     """
     c = as_contacts(packing, contacts)
-    v = np.full(packing.n, packing.volume / packing.n) if volume is None else np.ascontiguousarray(
-        volume, dtype=np.float64)
+    v = (
+        np.full(packing.n, packing.volume / packing.n)
+        if volume is None
+        else np.ascontiguousarray(volume, dtype=np.float64)
+    )
     if v.shape != (packing.n,):
         raise ValueError(f"volume must have shape ({packing.n},), got {v.shape}")
     return _core.particle_stress(
@@ -60,8 +63,9 @@ def particle_pressure(packing, contacts=None, volume=None) -> np.ndarray:
     return np.trace(s, axis1=1, axis2=2) / 3.0
 
 
-def stress_map(packings, axis: int = 2, grid: tuple = (16, 16), p_reference: float | None = None,
-               contacts=None) -> dict:
+def stress_map(
+    packings, axis: int = 2, grid: tuple = (16, 16), p_reference: float | None = None, contacts=None
+) -> dict:
     """The Fig. 4 map: (p(x) - p_ref) / p_ref on a 2D grid, averaged over realisations.
 
     For each packing, the plane perpendicular to `axis` is cut into grid[0] x grid[1]
@@ -114,5 +118,11 @@ def stress_map(packings, axis: int = 2, grid: tuple = (16, 16), p_reference: flo
         maps.append((column * v_particle / v_column - p_reference) / p_reference)
     maps = np.array(maps)
     err = maps.std(axis=0, ddof=1) / np.sqrt(len(maps)) if len(maps) > 1 else np.zeros((na, nb))
-    return {"map": maps.mean(axis=0), "map_err": err, "p_reference": p_reference,
-            "n_realisations": len(maps), "axis": axis, "grid": np.array([na, nb])}
+    return {
+        "map": maps.mean(axis=0),
+        "map_err": err,
+        "p_reference": p_reference,
+        "n_realisations": len(maps),
+        "axis": axis,
+        "grid": np.array([na, nb]),
+    }
