@@ -54,8 +54,9 @@ def test_stress_map_of_fcc_is_zero_and_its_mean_is_the_pressure_change():
     keep[5] = False
     holed = crystal.subset(keep)
     maps = analysis.stress_map([holed, holed], grid=(4, 4), p_reference=P_FCC)
-    pb = analysis.particle_pressure(holed).sum() / holed.n * holed.volume / holed.volume
-    mean_expected = (pb * holed.n * (holed.volume / holed.n) / holed.volume - P_FCC) / P_FCC
+    # sum over columns of v p_i / V_col, averaged over the columns, is sum_i v p_i / V,
+    # the mean particle pressure (v = V / N).
+    mean_expected = (analysis.particle_pressure(holed).mean() - P_FCC) / P_FCC
     assert maps["map"].mean() == pytest.approx(mean_expected, rel=1e-10)
     x = np.mod(crystal.positions[5, :2] / crystal.box[:2], 1.0)
     col = tuple((x * 4).astype(int))

@@ -70,26 +70,36 @@ std::vector<long long> pair_distance_histogram(ConstPositionsRef x, const std::v
   const int n = static_cast<int>(x.rows());
   std::vector<long long> hist(nbins, 0);
   const double r2max = r_max * r_max, per_r = nbins / r_max;
-  // Wrapped positions and the cell grid (cells of width >= r_max).
+  // Wrapped positions and the cell grid: cells of width >= r_max / m, searched +-m cells
+  // around each one.
   Positions w(n, 3);
-  std::array<int, 3> nc{};
   for (int a = 0; a < 3; ++a) {
     const double L = box.length[a];
     for (int p = 0; p < n; ++p) w(p, a) = x(p, a) - L * std::floor(x(p, a) / L);
-    nc[a] = std::max(1, static_cast<int>(std::floor(L / r_max)));
   }
-  auto add = [&](int p, int q) {
-    Vec3 d = (w.row(q) - w.row(p)).transpose();
-    for (int a = 0; a < 3; ++a) d[a] -= box.length[a] * std::round(d[a] / box.length[a]);
+  // m = 2 scans (5 r_max / 2)^3 around each cell instead of (3 r_max)^3 for m = 1; with
+  // r_max <= L / 2 the grid fits m = 1 only where it fits m = 2, so 2 is the one choice.
+  const int m = 2;
+  std::array<int, 3> nc{};
+  bool fits = true;
+  for (int a = 0; a < 3; ++a) {
+    nc[a] = static_cast<int>(std::floor(box.length[a] * m / r_max));
+    fits = fits && nc[a] >= 2 * m + 1;  // every neighbour cell distinct
+  }
+  auto bin = [&](const Vec3& d) {
     const double r2 = d.squaredNorm();
     if (r2 < r2max) ++hist[std::min(nbins - 1, static_cast<int>(std::sqrt(r2) * per_r))];
   };
-  if (nc[0] < 3 || nc[1] < 3 || nc[2] < 3) {
-    // Fewer than three cells along an axis: neighbouring cells would repeat; go direct.
+  if (!fits) {
+    // Too few cells along an axis: neighbouring cells would repeat; go direct.
     for (int p = 0; p < n; ++p)
       if (keep[p])
         for (int q = p + 1; q < n; ++q)
-          if (keep[q]) add(p, q);
+          if (keep[q]) {
+            Vec3 d = (w.row(q) - w.row(p)).transpose();
+            for (int a = 0; a < 3; ++a) d[a] -= box.length[a] * std::round(d[a] / box.length[a]);
+            bin(d);
+          }
     return hist;
   }
   const int ncell = nc[0] * nc[1] * nc[2];
@@ -106,21 +116,36 @@ std::vector<long long> pair_distance_histogram(ConstPositionsRef x, const std::v
   std::vector<int> fill(head.begin(), head.end() - 1);
   for (int p = 0; p < n; ++p)
     if (keep[p]) members[fill[cell[p]]++] = p;
+  // Cell index and image shift of the neighbour cell c + o along one axis.
+  auto wrap = [&](int a, int c, int o, double& shift) {
+    int t = c + o;
+    shift = 0.0;
+    if (t < 0) {
+      t += nc[a];
+      shift = -box.length[a];
+    } else if (t >= nc[a]) {
+      t -= nc[a];
+      shift = box.length[a];
+    }
+    return t;
+  };
   for (int cx = 0; cx < nc[0]; ++cx)
     for (int cy = 0; cy < nc[1]; ++cy)
       for (int cz = 0; cz < nc[2]; ++cz) {
         const int c0 = (cx * nc[1] + cy) * nc[2] + cz;
-        for (int dx = -1; dx <= 1; ++dx)
-          for (int dy = -1; dy <= 1; ++dy)
-            for (int dz = -1; dz <= 1; ++dz) {
-              const int c1 = (((cx + dx + nc[0]) % nc[0]) * nc[1] + (cy + dy + nc[1]) % nc[1]) *
-                                 nc[2] +
-                             (cz + dz + nc[2]) % nc[2];
+        for (int dx = -m; dx <= m; ++dx)
+          for (int dy = -m; dy <= m; ++dy)
+            for (int dz = -m; dz <= m; ++dz) {
+              Vec3 shift;
+              const int tx = wrap(0, cx, dx, shift[0]), ty = wrap(1, cy, dy, shift[1]),
+                        tz = wrap(2, cz, dz, shift[2]);
+              const int c1 = (tx * nc[1] + ty) * nc[2] + tz;
               if (c1 < c0) continue;  // each unordered cell pair once
               for (int s = head[c0]; s < head[c0 + 1]; ++s) {
                 const int p = members[s];
+                const Vec3 xp = w.row(p).transpose() - shift;
                 for (int t = (c1 == c0 ? s + 1 : head[c1]); t < head[c1 + 1]; ++t)
-                  add(p, members[t]);
+                  bin(w.row(members[t]).transpose() - xp);
               }
             }
       }

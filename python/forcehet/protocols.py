@@ -88,7 +88,9 @@ def is_jammed(result: MinimizeResult, min_contacts: int = 4) -> bool:
 
 def _finish(protocol, initial, params, method, ftol, minimize_kwargs, selected):
     result = minimize(initial, method=method, ftol=ftol, **minimize_kwargs)
-    params.update(method=method, ftol=float(ftol), minimize_kwargs=dict(minimize_kwargs))
+    # A progress callback is not part of what defines the run (and is not storable).
+    stored = {k: v for k, v in minimize_kwargs.items() if k != "progress"}
+    params.update(method=method, ftol=float(ftol), minimize_kwargs=stored)
     return ProtocolResult(
         packing=result.packing,
         minimization=result,
@@ -102,9 +104,7 @@ def _finish(protocol, initial, params, method, ftol, minimize_kwargs, selected):
 
 def _choose(cells, fraction, label, phi, seed):
     fraction, label = _fraction(fraction, label)
-    phi = real_number(phi, "phi", low=0.0, high=1.0, low_open=True)
-    if phi >= 1.0:
-        raise ValueError(f"phi must be in (0, 1), got {phi!r}")
+    phi = real_number(phi, "phi", low=0.0, high=1.0, low_open=True, high_open=True)
     seed = integer(seed, "seed", low=0)
     crystal = fcc(cells, phi=phi)
     n_sel = _count(fraction, crystal.n)
