@@ -1,0 +1,377 @@
+"""The HDF5 results store: round trips, errors, and crash safety under SIGKILL."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import h5py
+import numpy as np
+import pytest
+
+import forcehet as fh
+from forcehet import store_journal
+from forcehet.store import FORMAT_VERSION, Store, StoreError
+
+PYTHON_DIR = os.path.dirname(os.path.dirname(os.path.abspath(fh.__file__)))
+
+# The configuration number i -> its record, shared by the writer subprocess and the checks.
+RECORD_SOURCE = textwrap.dedent(
+    """
+    import numpy as np
+    import forcehet as fh
+
+    def make_record(i):
+        rng = np.random.default_rng(i)
+        n = 600 + 37 * (i % 11)
+        box = rng.uniform(5.0, 9.0, 3)
+        packing = fh.Packing(rng.uniform(0, 1, (n, 3)) * box, rng.uniform(0.4, 0.5, n), box)
+        c = 4 * n
+        contacts = {"i": rng.integers(0, n, c), "j": rng.integers(0, n, c),
+                    "force": rng.exponential(1.0, c)}
+        observables = {"z": float(rng.normal()), "pf": {"hist": rng.normal(size=50),
+                       "label": f"C{i % 12 + 1}"}}
+        metadata = {"protocol": "vacancies", "parameters": {"seed": i, "phi": 0.742}}
+        return dict(packing=packing, contacts=contacts, observables=observables,
+                    metadata=metadata)
+    """
+)
+_ns: dict = {}
+exec(RECORD_SOURCE, _ns)
+make_record = _ns["make_record"]
+
+WRITER_SOURCE = RECORD_SOURCE + textwrap.dedent(
+    """
+    import sys
+    from forcehet.store import Store
+
+    with Store(sys.argv[1]) as store:
+        print("ready", flush=True)
+        i = 0
+        while True:
+            key = f"run/k{i:05d}"
+            if key not in store:
+                store.write(key, **make_record(i))
+            i += 1
+    """
+)
+
+
+def check_complete(store: Store, key: str) -> None:
+    """The record under key equals, bitwise, the one make_record wrote."""
+    i = int(key.rsplit("k", 1)[1])
+    want = make_record(i)
+    rec = store.read(key)
+    assert np.array_equal(rec.packing.positions, want["packing"].positions)
+    assert np.array_equal(rec.packing.radii, want["packing"].radii)
+    assert np.array_equal(rec.packing.box, want["packing"].box)
+    for name in ("i", "j", "force"):
+        assert np.array_equal(rec.contacts_arrays[name], want["contacts"][name])
+    assert rec.observables["z"] == want["observables"]["z"]
+    assert np.array_equal(rec.observables["pf"]["hist"], want["observables"]["pf"]["hist"])
+    assert rec.observables["pf"]["label"] == want["observables"]["pf"]["label"]
+    assert rec.metadata["parameters"] == {"seed": i, "phi": 0.742}
+
+
+@pytest.fixture(scope="module")
+def relaxed():
+    p = fh.random_packing(150, 0.70, seed=4)
+    r = fh.minimize(p)
+    return r, fh.contacts(r.packing)
+
+
+def test_round_trip_is_bitwise(tmp_path, relaxed):
+    r, c = relaxed
+    obs = {
+        "z_mean": c.z_mean,
+        "rattler_fraction": c.rattler_fraction,
+        "n_rattlers": c.n_rattlers,
+        "ok": True,
+        "none": None,
+        "label": "A2",
+        "pf": {"f": np.linspace(0, 3, 31), "counts": np.arange(30), "fit": {"s": 0.25}},
+        "stress": r.stress,
+        "names": ["C1", "C12"],
+    }
+    meta = {"protocol": "amorphous", "parameters": {"seed": 4, "phi": 0.70, "n": 150}}
+    path = tmp_path / "study.h5"
+    with Store(path) as s:
+        s.write(
+            "amorphous/A2/seed4",
+            packing=r.packing,
+            contacts=c,
+            observables=obs,
+            relaxation=r,
+            metadata=meta,
+        )
+    with Store(path, "r") as s:
+        rec = s.read("amorphous/A2/seed4")
+        meta_only = s.metadata_of("amorphous/A2/seed4")
+    p = rec.packing
+    assert isinstance(p, fh.Packing)
+    for name in ("positions", "radii", "box"):
+        got, want = getattr(p, name), getattr(r.packing, name)
+        assert got.dtype == np.float64 and got.tobytes() == want.tobytes()
+    assert p.periodic == r.packing.periodic
+    assert rec.contacts_arrays["i"].tobytes() == c.i.astype(np.int64).tobytes()
+    assert rec.contacts_arrays["j"].tobytes() == c.j.astype(np.int64).tobytes()
+    assert rec.contacts_arrays["force"].tobytes() == c.force.tobytes()
+    o = rec.observables
+    assert o["z_mean"] == c.z_mean and type(o["z_mean"]) is float
+    assert o["n_rattlers"] == c.n_rattlers and type(o["n_rattlers"]) is int
+    assert o["ok"] is True and o["none"] is None and o["label"] == "A2"
+    assert np.array_equal(o["pf"]["f"], obs["pf"]["f"])
+    assert o["pf"]["counts"].dtype == np.arange(30).dtype
+    assert o["pf"]["fit"] == {"s": 0.25}
+    assert o["stress"].tobytes() == r.stress.tobytes()
+    assert list(o["names"]) == ["C1", "C12"]
+    assert rec.relaxation == r.summary()
+    assert rec.metadata["protocol"] == "amorphous"
+    assert rec.metadata["parameters"] == meta["parameters"]
+    for field in ("forcehet_version", "git_revision", "time_utc", "host"):
+        assert field in rec.metadata
+    assert rec.metadata["forcehet_version"] == fh.__version__
+    assert rec.metadata["time_utc"].endswith("+00:00")
+    assert meta_only == rec.metadata
+
+
+def test_keys_prefix_membership_and_overwrite(tmp_path):
+    p = fh.fcc(1)
+    with Store(tmp_path / "s.h5") as s:
+        for key in ("vac/C1/seed0", "vac/C1/seed1", "vac/C10/seed0", "bidisperse/C2/seed0"):
+            s.write(key, packing=p, metadata={"key": key})
+        assert s.keys() == sorted(
+            ["vac/C1/seed0", "vac/C1/seed1", "vac/C10/seed0", "bidisperse/C2/seed0"]
+        )
+        assert s.keys("vac/C1") == ["vac/C1/seed0", "vac/C1/seed1"]
+        assert s.keys("vac/C1/") == ["vac/C1/seed0", "vac/C1/seed1"]
+        assert s.keys("vac/C1/seed1") == ["vac/C1/seed1"]
+        assert s.keys("nothing") == []
+        assert "vac/C1/seed0" in s and s.has("vac/C10/seed0")
+        assert "vac/C1" not in s and "vac/C2/seed0" not in s
+        assert len(s) == 4
+        with pytest.raises(StoreError, match="already stored"):
+            s.write("vac/C1/seed0", packing=p)
+        with pytest.raises(StoreError, match="inside another"):
+            s.write("vac/C1/seed0/x", packing=p)
+        with pytest.raises(StoreError, match="prefix of other records"):
+            s.write("vac/C1", packing=p)
+        with pytest.raises(KeyError, match="no record"):
+            s.read("vac/C9/seed0")
+        for bad in ("", "/a", "a/", "a//b", "a/../b", 3):
+            with pytest.raises(StoreError, match="key"):
+                s.write(bad, packing=p)
+        q = fh.fcc(2)
+        s.write("vac/C1/seed0", packing=q, overwrite=True)
+        assert s.read("vac/C1/seed0").packing.n == q.n
+        assert s.read("vac/C1/seed1").packing.n == p.n
+        # a failed write leaves the file as it was: no journal, the same keys
+        with pytest.raises(StoreError, match="cannot store"):
+            s.write("vac/C3/seed0", packing=p, observables={"bad": object()})
+        assert "vac/C3/seed0" not in s and len(s) == 4
+        assert not os.path.exists(store_journal.journal_path(s.path))
+
+
+def test_bad_contacts_are_refused(tmp_path):
+    p = fh.fcc(1)
+    with Store(tmp_path / "s.h5") as s:
+        with pytest.raises(StoreError, match="missing"):
+            s.write("a", packing=p, contacts={"i": [0], "j": [1]})
+        with pytest.raises(StoreError, match=r"\[0, N\)"):
+            s.write("a", packing=p, contacts=([0], [p.n], [1.0]))
+        with pytest.raises(StoreError, match="rows"):
+            s.write("a", packing=p, contacts=([0, 1], [1, 2], [1.0]))
+        s.write("a", packing=p, contacts=([0, 1], [1, 2], [1.0, 2.0]))
+        assert s.read("a").contacts_arrays["j"].tolist() == [1, 2]
+        s.write("b", packing=p)
+        assert s.read("b").contacts_arrays is None and s.read("b").relaxation is None
+
+
+def test_read_only_mode(tmp_path):
+    path = tmp_path / "s.h5"
+    with pytest.raises(StoreError, match="no such store"):
+        Store(path, "r")
+    with pytest.raises(StoreError, match="no such folder"):
+        Store(tmp_path / "missing" / "s.h5")
+    Store(path).close()
+    with Store(path, "r") as s, pytest.raises(StoreError, match="read-only"):
+        s.write("a", packing=fh.fcc(1))
+    with pytest.raises(StoreError, match="mode"):
+        Store(path, "w")
+
+
+def test_foreign_and_damaged_files_raise_store_error(tmp_path):
+    text = tmp_path / "notes.txt"
+    text.write_text("not a store\n" * 100)
+    with pytest.raises(StoreError, match="not an HDF5 file"):
+        Store(text, "r")
+    with pytest.raises(StoreError, match="not an HDF5 file"):
+        Store(text)  # mode "a" must not touch a file that is not a store
+    assert text.read_text() == "not a store\n" * 100
+
+    empty = tmp_path / "empty.h5"
+    empty.touch()
+    with pytest.raises(StoreError, match="empty file"):
+        Store(empty, "r")
+
+    plain = tmp_path / "plain.h5"
+    with h5py.File(plain, "w") as f:
+        f["x"] = np.arange(3)
+    with pytest.raises(StoreError, match="not a forcehet store"):
+        Store(plain)
+
+    other = tmp_path / "other.h5"
+    with Store(other) as s:
+        s.write("a", packing=fh.fcc(1))
+    with h5py.File(other, "r+") as f:
+        f.attrs["forcehet_store_format"] = FORMAT_VERSION + 1
+    with pytest.raises(StoreError, match=f"version {FORMAT_VERSION + 1}"):
+        Store(other, "r")
+
+    cut = tmp_path / "cut.h5"
+    with Store(cut) as s:
+        s.write("a", packing=fh.fcc(3))
+    size = os.path.getsize(cut)
+    with open(cut, "r+b") as f:
+        f.truncate(size // 2)
+    with pytest.raises(StoreError, match="corrupted"):
+        with Store(cut, "r") as s:
+            s.read("a")
+
+
+def test_provenance_fields():
+    from forcehet import provenance
+
+    info = provenance.collect()
+    assert info["forcehet_version"] == fh.__version__
+    rev = info["git_revision"]
+    assert rev is None or (len(rev.split("-")[0]) == 40 and int(rev.split("-")[0], 16) >= 0)
+    assert info["time_utc"].endswith("+00:00") and info["host"]
+
+
+def _kill_points_child(path: str, key: str, point: int) -> None:
+    """In a forked child: write key, SIGKILLing ourselves just before I/O call number point."""
+    count = [0]
+    real_os = store_journal.os
+
+    class KillingOs:
+        def __getattr__(self, name):
+            fn = getattr(real_os, name)
+            if name not in ("pwrite", "ftruncate", "fsync", "unlink", "open"):
+                return fn
+
+            def wrapped(*args, **kwargs):
+                if count[0] == point:
+                    real_os.kill(real_os.getpid(), signal.SIGKILL)
+                count[0] += 1
+                return fn(*args, **kwargs)
+
+            return wrapped
+
+    def killing_open(*args, **kwargs):
+        if count[0] == point:
+            real_os.kill(real_os.getpid(), signal.SIGKILL)
+        count[0] += 1
+        return open(*args, **kwargs)
+
+    store_journal.os = KillingOs()
+    store_journal.open = killing_open  # the journal file itself
+    with Store(path) as s:
+        s.write(key, **make_record(int(key.rsplit("k", 1)[1])))
+    real_os._exit(0 if count[0] <= point else 3)  # 0: the write ended before the point
+
+
+def test_kill_at_every_io_point_of_a_write(tmp_path):
+    """Deterministic: a writer dies before each of its file operations in turn."""
+    path = str(tmp_path / "s.h5")
+    with Store(path) as s:
+        for i in range(3):
+            s.write(f"run/k{i:05d}", **make_record(i))
+    point, completed = 0, False
+    while not completed:
+        key = f"run/k{3 + point:05d}"
+        with Store(path, "r") as s:
+            before = s.keys()
+        pid = os.fork()
+        if pid == 0:  # pragma: no cover - the child never returns
+            try:
+                _kill_points_child(path, key, point)
+            finally:
+                os._exit(4)
+        _, status = os.waitpid(pid, 0)
+        if os.WIFEXITED(status):
+            assert os.WEXITSTATUS(status) == 0
+            completed = True
+        else:
+            assert os.WTERMSIG(status) == signal.SIGKILL
+        with Store(path, "r") as s:  # rolls back the journal, if any
+            keys = s.keys()
+            assert keys in (before, sorted([*before, key]))
+            for k in keys:
+                check_complete(s, k)
+        assert not os.path.exists(store_journal.journal_path(path))
+        point += 1
+    assert point > 8  # the write had that many kill points: the test reached them all
+
+
+@pytest.mark.parametrize("rounds", [40, pytest.param(300, marks=pytest.mark.slow)])
+def test_sigkill_at_random_moments(tmp_path, rounds):
+    """A writer in a loop is SIGKILLed at random moments; the file always opens and every
+    configuration in it reads back complete."""
+    path = str(tmp_path / "s.h5")
+    script = tmp_path / "writer.py"
+    script.write_text(WRITER_SOURCE)
+    env = {**os.environ, "PYTHONPATH": PYTHON_DIR}
+    rng = np.random.default_rng(2026)
+    inside_a_write = 0
+    n_keys = 0
+    for _ in range(rounds):
+        proc = subprocess.Popen(
+            [sys.executable, str(script), path], stdout=subprocess.PIPE, env=env, text=True
+        )
+        assert proc.stdout.readline().strip() == "ready"
+        time.sleep(rng.uniform(0.0, 0.2))
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        proc.stdout.close()
+        inside_a_write += os.path.exists(store_journal.journal_path(path))
+        with Store(path, "r") as s:
+            keys = s.keys()
+            assert len(keys) >= n_keys  # nothing committed was lost
+            for k in keys:
+                check_complete(s, k)
+        assert keys == [f"run/k{i:05d}" for i in range(len(keys))]
+        n_keys = len(keys)
+    assert n_keys >= rounds // 2  # writes did happen between the kills
+    assert inside_a_write > 0  # some kills did land inside a write (a journal was left)
+    print(f"{rounds} kills, {inside_a_write} inside a write, {n_keys} records")
+
+
+def test_two_processes_write_one_store(tmp_path):
+    """flock serialises writers: all records of both processes are there and complete."""
+    path = str(tmp_path / "s.h5")
+    Store(path).close()
+    pids = []
+    for start in (0, 1):
+        pid = os.fork()
+        if pid == 0:  # pragma: no cover - child
+            code = 1
+            try:
+                with Store(path) as s:
+                    for i in range(start, 16, 2):
+                        s.write(f"run/k{i:05d}", **make_record(i))
+                code = 0
+            finally:
+                os._exit(code)
+        pids.append(pid)
+    for pid in pids:
+        _, status = os.waitpid(pid, 0)
+        assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0
+    with Store(path, "r") as s:
+        assert s.keys() == [f"run/k{i:05d}" for i in range(16)]
+        for k in s.keys():
+            check_complete(s, k)
