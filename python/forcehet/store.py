@@ -97,7 +97,9 @@ def check_key(key) -> str:
     return key
 
 
-def _contacts_dict(contacts, n: int) -> dict:
+def contact_arrays(contacts, n: int) -> dict | None:
+    """{"i", "j", "force"} (int64, int64, float64, + extra arrays) from a forcehet.Contacts, a
+    dict or a tuple (i, j, force), checked against N; None stays None (StoreError if bad)."""
     if contacts is None:
         return None
     if isinstance(contacts, Mapping):
@@ -289,7 +291,7 @@ class Store:
         key = check_key(key)
         if not isinstance(packing, Packing):
             raise StoreError(f"packing must be a forcehet.Packing, got {type(packing).__name__}")
-        cdict = _contacts_dict(contacts, packing.n)
+        cdict = contact_arrays(contacts, packing.n)
         if relaxation is not None and hasattr(relaxation, "summary"):
             relaxation = relaxation.summary()
         meta = {**provenance.collect(), **dict(metadata or {})}
