@@ -3,7 +3,8 @@
 One frame::
 
     N
-    Lattice="Lx 0 0 0 Ly 0 0 0 Lz" Origin="0 0 0" pbc="T T F" Properties=species:S:1:pos:R:3:radius:R:1:coordination:I:1 ...
+    Lattice="Lx 0 0 0 Ly 0 0 0 Lz" Origin="0 0 0" pbc="T T F"
+        Properties=species:S:1:pos:R:3:radius:R:1:coordination:I:1 ...     (one line)
     A x y z r z_i ...
 
 OVITO maps ``pos`` to Position and ``radius`` to Radius; the per-particle contact number z is
