@@ -29,9 +29,11 @@ Concurrency. Each operation takes an flock on the file (shared for reads, exclus
 write) and opens and closes HDF5 within it, so several processes may read and write one store;
 their writes are serialised. A Store object may be shared by threads (it serialises them).
 
-Cost per write (N = 16,384, C = 100,000 contacts, 20 configurations already in the file,
-about 2.9 MB per record; benchmarks/benchmark_store.py on the loaded 2-core machine):
-{COST}.
+Cost per write, measured by benchmarks/benchmark_store.py (fcc N = 16,384 with its C = 98,304
+contacts, observables including an (N,) array, 20 records already in the file, 3.0 MB per
+record; the 2-core machine shared by several jobs, load ~5): median 35 ms per write with
+``durable=True`` (25-39 ms; mostly the four fsyncs), 10 ms with ``durable=False``; reading one
+record back takes 10 ms. The cost does not grow with the number of records already stored.
 """
 
 from __future__ import annotations
