@@ -49,7 +49,7 @@ WRITER_SOURCE = RECORD_SOURCE + textwrap.dedent(
     import sys
     from forcehet.store import Store
 
-    with Store(sys.argv[1]) as store:
+    with Store(sys.argv[1], durable=sys.argv[2] == "durable") as store:
         print("ready", flush=True)
         i = 0
         while True:
@@ -253,7 +253,7 @@ def test_provenance_fields():
     assert info["time_utc"].endswith("+00:00") and info["host"]
 
 
-def _kill_points_child(path: str, key: str, point: int) -> None:
+def _kill_points_child(path: str, key: str | None, point: int) -> None:
     """In a forked child: write key, SIGKILLing ourselves just before I/O call number point."""
     count = [0]
     real_os = store_journal.os
@@ -281,7 +281,8 @@ def _kill_points_child(path: str, key: str, point: int) -> None:
     store_journal.os = KillingOs()
     store_journal.open = killing_open  # the journal file itself
     with Store(path) as s:
-        s.write(key, **make_record(int(key.rsplit("k", 1)[1])))
+        if key is not None:
+            s.write(key, **make_record(int(key.rsplit("k", 1)[1])))
     real_os._exit(0 if count[0] <= point else 3)  # 0: the write ended before the point
 
 
@@ -296,18 +297,7 @@ def test_kill_at_every_io_point_of_a_write(tmp_path):
         key = f"run/k{3 + point:05d}"
         with Store(path, "r") as s:
             before = s.keys()
-        pid = os.fork()
-        if pid == 0:  # pragma: no cover - the child never returns
-            try:
-                _kill_points_child(path, key, point)
-            finally:
-                os._exit(4)
-        _, status = os.waitpid(pid, 0)
-        if os.WIFEXITED(status):
-            assert os.WEXITSTATUS(status) == 0
-            completed = True
-        else:
-            assert os.WTERMSIG(status) == signal.SIGKILL
+        completed = _run_killed(path, key, point)
         with Store(path, "r") as s:  # rolls back the journal, if any
             keys = s.keys()
             assert keys in (before, sorted([*before, key]))
@@ -318,8 +308,41 @@ def test_kill_at_every_io_point_of_a_write(tmp_path):
     assert point > 8  # the write had that many kill points: the test reached them all
 
 
-@pytest.mark.parametrize("rounds", [40, pytest.param(300, marks=pytest.mark.slow)])
-def test_sigkill_at_random_moments(tmp_path, rounds):
+def _run_killed(path: str, key: str | None, point: int) -> bool:
+    """Fork a child that dies before I/O call number point; True if it finished instead."""
+    pid = os.fork()
+    if pid == 0:  # pragma: no cover - the child never returns
+        try:
+            _kill_points_child(path, key, point)
+        finally:
+            os._exit(4)
+    _, status = os.waitpid(pid, 0)
+    if os.WIFEXITED(status):
+        assert os.WEXITSTATUS(status) == 0
+        return True
+    assert os.WTERMSIG(status) == signal.SIGKILL
+    return False
+
+
+def test_kill_at_every_io_point_of_the_creation(tmp_path):
+    """A store killed while it is being created opens afterwards as an empty store."""
+    point, completed = 0, False
+    while not completed:
+        path = str(tmp_path / f"s{point}.h5")
+        completed = _run_killed(path, None, point)
+        with Store(path) as s:
+            assert s.keys() == []
+            s.write("run/k00000", **make_record(0))
+            check_complete(s, "run/k00000")
+        point += 1
+    assert point > 5
+
+
+@pytest.mark.parametrize(
+    ("mode", "rounds"),
+    [("durable", 25), ("fast", 25), pytest.param("durable", 300, marks=pytest.mark.slow)],
+)
+def test_sigkill_at_random_moments(tmp_path, mode, rounds):
     """A writer in a loop is SIGKILLed at random moments; the file always opens and every
     configuration in it reads back complete."""
     path = str(tmp_path / "s.h5")
@@ -331,7 +354,10 @@ def test_sigkill_at_random_moments(tmp_path, rounds):
     n_keys = 0
     for _ in range(rounds):
         proc = subprocess.Popen(
-            [sys.executable, str(script), path], stdout=subprocess.PIPE, env=env, text=True
+            [sys.executable, str(script), path, mode],
+            stdout=subprocess.PIPE,
+            env=env,
+            text=True,
         )
         assert proc.stdout.readline().strip() == "ready"
         time.sleep(rng.uniform(0.0, 0.2))
@@ -348,7 +374,7 @@ def test_sigkill_at_random_moments(tmp_path, rounds):
         n_keys = len(keys)
     assert n_keys >= rounds // 2  # writes did happen between the kills
     assert inside_a_write > 0  # some kills did land inside a write (a journal was left)
-    print(f"{rounds} kills, {inside_a_write} inside a write, {n_keys} records")
+    print(f"{mode}: {rounds} kills, {inside_a_write} inside a write, {n_keys} records")
 
 
 def test_two_processes_write_one_store(tmp_path):
