@@ -154,6 +154,10 @@ def test_keys_prefix_membership_and_overwrite(tmp_path):
         assert "vac/C1/seed0" in s and s.has("vac/C10/seed0")
         assert "vac/C1" not in s and "vac/C2/seed0" not in s
         assert len(s) == 4
+        listing = s.listing("vac")
+        assert list(listing) == ["vac/C1/seed0", "vac/C1/seed1", "vac/C10/seed0"]
+        assert listing["vac/C10/seed0"]["metadata"]["key"] == "vac/C10/seed0"
+        assert listing["vac/C10/seed0"]["n"] == p.n and listing["vac/C1/seed0"]["n_contacts"] == -1
         with pytest.raises(StoreError, match="already stored"):
             s.write("vac/C1/seed0", packing=p)
         with pytest.raises(StoreError, match="inside another"):

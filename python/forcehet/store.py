@@ -391,31 +391,49 @@ class Store:
 
     __contains__ = has
 
+    @staticmethod
+    def _walk(f: h5py.File, prefix: str | None) -> list[tuple[str, h5py.Group]]:
+        """(key, group) of every record at or below prefix, sorted by key."""
+        root, base = f["records"], ""
+        if prefix:
+            base = check_key(prefix.rstrip("/"))
+            root = root.get(base)
+            if not isinstance(root, h5py.Group):
+                return []
+            if _RECORD in root.attrs:
+                return [(base, root)]
+        out: list[tuple[str, h5py.Group]] = []
+
+        def walk(group, path):
+            for name, item in group.items():
+                sub = f"{path}/{name}" if path else name
+                if isinstance(item, h5py.Group):
+                    if _RECORD in item.attrs:
+                        out.append((sub, item))
+                    else:
+                        walk(item, sub)
+
+        walk(root, base)
+        return sorted(out, key=lambda kv: kv[0])
+
     def keys(self, prefix: str | None = None) -> list[str]:
         """Sorted keys of all records, or of those at or below prefix ("vacancies/C1" matches
         "vacancies/C1/seed0" but not "vacancies/C10/seed0")."""
         with self._locked(exclusive=False), self._h5_read() as f:
-            root, base = f["records"], ""
-            if prefix:
-                base = check_key(prefix.rstrip("/"))
-                root = root.get(base)
-                if not isinstance(root, h5py.Group):
-                    return []
-                if _RECORD in root.attrs:
-                    return [base]
-            out: list[str] = []
+            return [key for key, _ in self._walk(f, prefix)]
 
-            def walk(group, path):
-                for name, item in group.items():
-                    sub = f"{path}/{name}" if path else name
-                    if isinstance(item, h5py.Group):
-                        if _RECORD in item.attrs:
-                            out.append(sub)
-                        else:
-                            walk(item, sub)
-
-            walk(root, base)
-            return sorted(out)
+    def listing(self, prefix: str | None = None) -> dict[str, dict]:
+        """What the store holds, in one pass (for ``forcehet show``): {key: {"n": N,
+        "n_contacts": C (-1 when none stored), "metadata": {...}}} at or below prefix."""
+        with self._locked(exclusive=False), self._h5_read() as f:
+            return {
+                key: {
+                    "n": int(rec.attrs["n"]),
+                    "n_contacts": int(rec.attrs["n_contacts"]),
+                    "metadata": read_tree(rec["metadata"]),
+                }
+                for key, rec in self._walk(f, prefix)
+            }
 
     def __len__(self) -> int:
         return len(self.keys())
