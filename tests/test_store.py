@@ -56,6 +56,7 @@ WRITER_SOURCE = RECORD_SOURCE + textwrap.dedent(
             key = f"run/k{i:05d}"
             if key not in store:
                 store.write(key, **make_record(i))
+                print("wrote", i, flush=True)
             i += 1
     """
 )
@@ -344,7 +345,7 @@ def test_kill_at_every_io_point_of_the_creation(tmp_path):
 
 @pytest.mark.parametrize(
     ("mode", "rounds"),
-    [("durable", 25), ("fast", 25), pytest.param("durable", 300, marks=pytest.mark.slow)],
+    [("durable", 20), ("fast", 10), pytest.param("durable", 300, marks=pytest.mark.slow)],
 )
 def test_sigkill_at_random_moments(tmp_path, mode, rounds):
     """A writer in a loop is SIGKILLed at random moments; the file always opens and every
@@ -364,7 +365,10 @@ def test_sigkill_at_random_moments(tmp_path, mode, rounds):
             text=True,
         )
         assert proc.stdout.readline().strip() == "ready"
-        time.sleep(rng.uniform(0.0, 0.2))
+        # After one committed write (so that every round makes progress, whatever the load),
+        # kill at a random moment of the following writes.
+        assert proc.stdout.readline().startswith("wrote")
+        time.sleep(rng.uniform(0.0, 0.15))
         proc.send_signal(signal.SIGKILL)
         proc.wait()
         proc.stdout.close()
@@ -376,7 +380,7 @@ def test_sigkill_at_random_moments(tmp_path, mode, rounds):
                 check_complete(s, k)
         assert keys == [f"run/k{i:05d}" for i in range(len(keys))]
         n_keys = len(keys)
-    assert n_keys >= rounds // 2  # writes did happen between the kills
+    assert n_keys >= rounds  # each round committed at least one write
     assert inside_a_write > 0  # some kills did land inside a write (a journal was left)
     print(f"{mode}: {rounds} kills, {inside_a_write} inside a write, {n_keys} records")
 

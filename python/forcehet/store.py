@@ -42,93 +42,29 @@ import contextlib
 import os
 import threading
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 
 import h5py
 import numpy as np
 
 from . import provenance
 from .packing import Packing
+from .store_format import (
+    FORMAT_VERSION,
+    HDF5_SIGNATURE,
+    RECORD,
+    TAG,
+    StoreError,
+    StoreRecord,
+    check_key,
+    contact_arrays,
+    read_record,
+    walk_records,
+    write_record,
+)
 from .store_journal import JournaledFile, LockTimeout, journal_path, lock, recover, unlock
-from .store_tree import TreeError, read_tree, write_tree
+from .store_tree import TreeError, read_tree
 
-#: Version of the file layout above; a store of another version is refused.
-FORMAT_VERSION = 1
-_TAG = "forcehet results store"
-_RECORD = "forcehet_record"
-_HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
-
-
-class StoreError(ValueError):
-    """A store that cannot be used: not HDF5, corrupted, another format version, locked, or a
-    key that is missing or already taken. The message names the file and the problem."""
-
-
-@dataclass(frozen=True, eq=False)
-class StoreRecord:
-    """One configuration read back from a store.
-
-    Attributes:
-        key: its key, e.g. "vacancies/C6/seed3".
-        packing: the forcehet.Packing (positions, radii, box, periodic; float64 bitwise).
-        contacts_arrays: dict with i, j (int64) and force (float64) over the C contacts (and
-            any extra arrays written), or None when no contacts were stored.
-        observables: nested dict of scalars, strings and arrays ({} when none).
-        relaxation: the minimisation summary dict, or None.
-        metadata: nested dict: what the caller gave plus the provenance fields.
-    """
-
-    key: str
-    packing: Packing
-    contacts_arrays: dict | None
-    observables: dict = field(default_factory=dict)
-    relaxation: dict | None = None
-    metadata: dict = field(default_factory=dict)
-
-
-def check_key(key) -> str:
-    """A valid record key: '/'-separated non-empty names, e.g. "vacancies/C6/seed3"."""
-    if not isinstance(key, str) or not key:
-        raise StoreError(f"key must be a non-empty string, got {key!r}")
-    parts = key.split("/")
-    if any(not p or p in (".", "..") or "\0" in p for p in parts):
-        raise StoreError(
-            f"key {key!r}: expected '/'-separated non-empty names (no leading, trailing or "
-            f"double '/', no '.' or '..')"
-        )
-    return key
-
-
-def contact_arrays(contacts, n: int) -> dict | None:
-    """{"i", "j", "force"} (int64, int64, float64, + extra arrays) from a forcehet.Contacts, a
-    dict or a tuple (i, j, force), checked against N; None stays None (StoreError if bad)."""
-    if contacts is None:
-        return None
-    if isinstance(contacts, Mapping):
-        data = dict(contacts)
-    elif isinstance(contacts, tuple) and len(contacts) == 3:
-        data = dict(zip(("i", "j", "force"), contacts))
-    elif all(hasattr(contacts, a) for a in ("i", "j", "force")):
-        data = {"i": contacts.i, "j": contacts.j, "force": contacts.force}
-    else:
-        raise StoreError("contacts: expected a forcehet.Contacts, a dict or a tuple (i, j, force)")
-    missing = {"i", "j", "force"} - set(data)
-    if missing:
-        raise StoreError(f"contacts: missing {sorted(missing)} (need i, j and force)")
-    out = {name: np.asarray(value) for name, value in data.items()}
-    c = out["i"].shape
-    for name in ("i", "j"):
-        a = out[name]
-        if a.ndim != 1 or a.shape != c or (a.size and a.dtype.kind not in "iu"):
-            raise StoreError(f"contacts: {name} must be a (C,) integer array like i, got {a.shape}")
-        if a.size and (a.min() < 0 or a.max() >= n):
-            raise StoreError(f"contacts: {name} must lie in [0, N) with N = {n}")
-        out[name] = a.astype(np.int64)
-    for name, a in out.items():
-        if a.shape[:1] != c:
-            raise StoreError(f"contacts: {name} has {a.shape[:1]} rows, expected C = {c[0]}")
-    out["force"] = out["force"].astype(np.float64, copy=False)
-    return out
+__all__ = ["FORMAT_VERSION", "Store", "StoreError", "StoreRecord", "check_key", "contact_arrays"]
 
 
 class Store:
@@ -176,7 +112,7 @@ class Store:
                     raise StoreError(f"{self.path}: empty file, not a forcehet store")
                 with self._h5_transaction(new=True) as f:
                     f.attrs["forcehet_store_format"] = np.int64(FORMAT_VERSION)
-                    f.attrs.create("forcehet_store", _TAG, dtype=h5py.string_dtype())
+                    f.attrs.create("forcehet_store", TAG, dtype=h5py.string_dtype())
                     f.create_group("records", track_order=True)
             with self._h5_read():
                 pass  # validates signature, tag and version
@@ -201,7 +137,11 @@ class Store:
         # A journal seen under our lock belongs to a dead writer (a live one holds LOCK_EX).
         if not exclusive:
             unlock(self._fd)
-            lock(self._fd, True, self.timeout)
+            try:
+                lock(self._fd, True, self.timeout)
+            except LockTimeout as exc:
+                lock(self._fd, False, self.timeout)  # _locked releases it
+                raise StoreError(f"{self.path}: {exc}") from None
         try:
             fd = self._fd if self.mode == "a" else os.open(self.path, os.O_RDWR)
         except OSError as exc:
@@ -222,7 +162,7 @@ class Store:
         """The HDF5 file, validated, read-only; call under _locked."""
         with open(self.path, "rb") as raw:
             head = raw.read(8)
-        if head != _HDF5_SIGNATURE:  # a store is written without a user block
+        if head != HDF5_SIGNATURE:  # a store is written without a user block
             raise StoreError(f"{self.path}: not an HDF5 file (no HDF5 signature at its start)")
         try:
             f = h5py.File(self.path, "r", locking=False)
@@ -302,12 +242,12 @@ class Store:
             name = key.rsplit("/", 1)[-1]
             rec = parent.create_group(name, track_order=True)
             try:
-                self._fill(rec, packing, cdict, observables, relaxation, meta)
+                write_record(rec, packing, cdict, observables, relaxation, meta)
             except TreeError as exc:
                 raise StoreError(f"{key}: {exc}") from None
             rec.attrs["n"] = np.int64(packing.n)
             rec.attrs["n_contacts"] = np.int64(-1 if cdict is None else cdict["i"].size)
-            rec.attrs[_RECORD] = np.int64(1)
+            rec.attrs[RECORD] = np.int64(1)
 
     def _parent_for(self, f: h5py.File, key: str, overwrite: bool) -> h5py.Group:
         group = f["records"]
@@ -315,7 +255,7 @@ class Store:
         for i, part in enumerate(parents):
             if part in group:
                 group = group[part]
-                if _RECORD in group.attrs:
+                if RECORD in group.attrs:
                     raise StoreError(
                         f"{key}: '{'/'.join(parents[: i + 1])}' is a record; a key cannot "
                         f"lie inside another"
@@ -323,33 +263,17 @@ class Store:
             else:
                 group = group.create_group(part, track_order=True)
         if name in group:
-            if _RECORD not in group[name].attrs:
+            if RECORD not in group[name].attrs:
                 raise StoreError(f"{key}: the key is a prefix of other records")
             if not overwrite:
                 raise StoreError(f"{key}: already stored (overwrite=True replaces it)")
             del group[name]
         return group
 
-    @staticmethod
-    def _fill(rec, packing, cdict, observables, relaxation, meta) -> None:
-        pk = rec.create_group("packing")
-        pk.create_dataset("positions", data=packing.positions)
-        pk.create_dataset("radii", data=packing.radii)
-        pk.create_dataset("box", data=packing.box)
-        pk.create_dataset("periodic", data=np.array(packing.periodic, dtype=bool))
-        if cdict is not None:
-            cg = rec.create_group("contacts", track_order=True)
-            for name, value in cdict.items():
-                cg.create_dataset(name, data=value)
-        write_tree(rec.create_group("observables", track_order=True), observables or {})
-        if relaxation is not None:
-            write_tree(rec.create_group("relaxation", track_order=True), relaxation)
-        write_tree(rec.create_group("metadata", track_order=True), meta)
-
     def _record(self, f: h5py.File, key: str) -> h5py.Group:
         check_key(key)
         rec = f["records"].get(key)
-        if not isinstance(rec, h5py.Group) or _RECORD not in rec.attrs:
+        if not isinstance(rec, h5py.Group) or RECORD not in rec.attrs:
             raise KeyError(f"{self.path}: no record {key!r}")
         return rec
 
@@ -358,23 +282,7 @@ class Store:
         with self._locked(exclusive=False), self._h5_read() as f:
             rec = self._record(f, key)
             try:
-                pk = rec["packing"]
-                packing = Packing(
-                    pk["positions"][()],
-                    pk["radii"][()],
-                    pk["box"][()],
-                    tuple(bool(v) for v in pk["periodic"][()]),
-                )
-                cg = rec.get("contacts")
-                contacts = None if cg is None else {n: d[()] for n, d in cg.items()}
-                return StoreRecord(
-                    key=key,
-                    packing=packing,
-                    contacts_arrays=contacts,
-                    observables=read_tree(rec["observables"]),
-                    relaxation=read_tree(rec["relaxation"]) if "relaxation" in rec else None,
-                    metadata=read_tree(rec["metadata"]),
-                )
+                return read_record(rec, key)
             except (KeyError, OSError) as exc:
                 raise StoreError(f"{self.path}: record {key!r} is corrupted ({exc})") from None
 
@@ -387,40 +295,15 @@ class Store:
         """Whether a complete record is stored under key."""
         with self._locked(exclusive=False), self._h5_read() as f:
             rec = f["records"].get(check_key(key))
-            return isinstance(rec, h5py.Group) and _RECORD in rec.attrs
+            return isinstance(rec, h5py.Group) and RECORD in rec.attrs
 
     __contains__ = has
-
-    @staticmethod
-    def _walk(f: h5py.File, prefix: str | None) -> list[tuple[str, h5py.Group]]:
-        """(key, group) of every record at or below prefix, sorted by key."""
-        root, base = f["records"], ""
-        if prefix:
-            base = check_key(prefix.rstrip("/"))
-            root = root.get(base)
-            if not isinstance(root, h5py.Group):
-                return []
-            if _RECORD in root.attrs:
-                return [(base, root)]
-        out: list[tuple[str, h5py.Group]] = []
-
-        def walk(group, path):
-            for name, item in group.items():
-                sub = f"{path}/{name}" if path else name
-                if isinstance(item, h5py.Group):
-                    if _RECORD in item.attrs:
-                        out.append((sub, item))
-                    else:
-                        walk(item, sub)
-
-        walk(root, base)
-        return sorted(out, key=lambda kv: kv[0])
 
     def keys(self, prefix: str | None = None) -> list[str]:
         """Sorted keys of all records, or of those at or below prefix ("vacancies/C1" matches
         "vacancies/C1/seed0" but not "vacancies/C10/seed0")."""
         with self._locked(exclusive=False), self._h5_read() as f:
-            return [key for key, _ in self._walk(f, prefix)]
+            return [key for key, _ in walk_records(f, prefix)]
 
     def listing(self, prefix: str | None = None) -> dict[str, dict]:
         """What the store holds, in one pass (for ``forcehet show``): {key: {"n": N,
@@ -432,7 +315,7 @@ class Store:
                     "n_contacts": int(rec.attrs["n_contacts"]),
                     "metadata": read_tree(rec["metadata"]),
                 }
-                for key, rec in self._walk(f, prefix)
+                for key, rec in walk_records(f, prefix)
             }
 
     def __len__(self) -> int:
