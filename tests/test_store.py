@@ -409,3 +409,31 @@ def test_two_processes_write_one_store(tmp_path):
         assert s.keys() == [f"run/k{i:05d}" for i in range(16)]
         for k in s.keys():
             check_complete(s, k)
+
+
+def test_reader_never_sees_a_write_in_progress(tmp_path):
+    """A reader polling while another process writes sees only complete records."""
+    path = str(tmp_path / "s.h5")
+    Store(path).close()
+    pid = os.fork()
+    if pid == 0:  # pragma: no cover - child
+        code = 1
+        try:
+            with Store(path) as s:
+                for i in range(12):
+                    s.write(f"run/k{i:05d}", **make_record(i))
+            code = 0
+        finally:
+            os._exit(code)
+    seen = set()
+    with Store(path, "r") as s:
+        while True:
+            done, status = os.waitpid(pid, os.WNOHANG)
+            for k in s.keys():
+                if k not in seen:
+                    check_complete(s, k)
+                    seen.add(k)
+            if done:
+                break
+    assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0
+    assert len(seen) == 12
