@@ -171,6 +171,12 @@ def test_lammps_data_is_read_by_mdanalysis(tmp_path, jammed):
     write_lammps_data(path, p, c)
     u = mda.Universe(str(path), atom_style="id type x y z diameter density resid", to_guess=())
     assert u.atoms.n_atoms == p.n and len(u.bonds) == c.size
+    u.add_TopologyAttr("radii", u.atoms.radii if hasattr(u.atoms, "radii") else p.radii)
+    q, cc = from_universe(u)  # bonds without orders: the pairs, with NaN forces
+    assert q.n == p.n
+    lo, hi, _ = sorted_pairs(c)
+    assert np.array_equal(cc["i"], lo) and np.array_equal(cc["j"], hi)
+    assert np.all(np.isnan(cc["force"]))
     assert np.array_equal(u.atoms.positions, p.positions.astype(np.float32))
     assert np.allclose(u.dimensions[:3], p.box, rtol=1e-7)
     write_lammps_data(path, p)

@@ -80,8 +80,8 @@ def from_universe(u, periodic=(True, True, True)):
         periodic: the periodic axes (a Universe does not record them).
 
     Returns:
-        (Packing, contacts): contacts is a dict i, j (int64, i <= j, sorted), force (float64)
-        when the Universe has bonds whose order is set, else None.
+        (Packing, contacts): contacts is a dict i, j (int64, i <= j, sorted), force (float64,
+        the bond orders; NaN where a bond has none) when the Universe has bonds, else None.
 
     Raises:
         ValueError: no dimensions, a non-orthorhombic box, or no radii.
@@ -106,8 +106,7 @@ def from_universe(u, periodic=(True, True, True)):
         order = getattr(bonds, "_order", None)
         if order is None or len(order) != len(bonds):  # no array view: one bond at a time
             order = [b.order for b in bonds]
-        order = np.asarray(order, dtype=object)
-        if all(o is not None for o in order):
-            pairs = np.asarray(bonds.indices, dtype=np.int64).reshape(-1, 2)
-            contacts = {"i": pairs[:, 0], "j": pairs[:, 1], "force": order.astype(np.float64)}
+        force = np.array([np.nan if o is None else o for o in order], dtype=np.float64)
+        pairs = np.asarray(bonds.indices, dtype=np.int64).reshape(-1, 2)
+        contacts = {"i": pairs[:, 0], "j": pairs[:, 1], "force": force}
     return packing, contacts
