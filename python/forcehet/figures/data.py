@@ -53,6 +53,16 @@ class StudyData:
         err = v.std(ddof=1) / np.sqrt(v.size) if v.size > 1 else 0.0
         return float(v.mean()), float(err)
 
+    def need(self, group: str, labels=()) -> None:
+        """Raise KeyError naming what is missing unless the store holds the group (and each
+        of the labels): a figure is never drawn from partial data without saying so."""
+        present = self.labels(group)
+        if not present:
+            raise KeyError(f"the store holds no configuration of group {group!r}")
+        missing = [lab for lab in labels if lab not in present]
+        if missing:
+            raise KeyError(f"the store holds no {group!r} configuration for {missing}")
+
     def fcc_reference(self):
         key = "fcc/reference"
         return self._read(key) if key in self.keys else None

@@ -20,6 +20,7 @@ def sediment_phi_table(data) -> dict:
 def fig7(data, out):
     """Fig. 7, protocol (iii): (a) depth-averaged phi against delta N, (b) P(z),
     (c) P(f) linear, (d) linear-log; GA dashed."""
+    data.need("iii", ["GA"])
     fig, ax = figure(ncols=2, nrows=2)
     table = sediment_phi_table(data)
     if table:
@@ -29,8 +30,8 @@ def fig7(data, out):
     if ga:
         ax[0, 0].axhline(np.mean([o["phi_bulk"] for o in ga]), ls="--", c="k", label="GA")
         ax[0, 0].legend()
-    ax[0, 0].set_xlabel("delta N / N")
-    ax[0, 0].set_ylabel("depth-averaged phi")
+    ax[0, 0].set_xlabel(r"$\delta N / N$")
+    ax[0, 0].set_ylabel(r"depth-averaged $\phi$")
     ax[0, 0].set_title("(a) protocol (iii)")
     labels = [lab for lab in data.labels("iii") if lab != "GA"]
     _pz_panel(ax[0, 1], data, "iii", [("iii", "GA", "--s")])
@@ -45,6 +46,7 @@ def fig7(data, out):
 def fig8(data, out):
     """Fig. 8: the soft-sphere glass (solid) against the partially melted crystal (dashed) at
     phi = 0.742: (a) P(f), (b) g(r), (c) P(theta)."""
+    data.need("fig8", ["glass", "melted"])
     fig, ax = figure(ncols=3)
     for lab, style, name in (("glass", "-", "glass"), ("melted", "--", "partially melted")):
         obs = data.observables("fig8", lab)
@@ -57,15 +59,15 @@ def fig8(data, out):
                           label=name)
         t, p = mean_theta(obs)
         ax[0, 2].plot(t, p, style, label=name)
-    ax[0, 0].set_xlabel("f = F / <F>")
-    ax[0, 0].set_ylabel("P(f)")
+    ax[0, 0].set_xlabel(r"$f = F / \langle F \rangle$")
+    ax[0, 0].set_ylabel(r"$P(f)$")
     ax[0, 0].set_xlim(0, 3)
     ax[0, 0].set_title("(a)")
-    ax[0, 1].set_xlabel("r / d0")
-    ax[0, 1].set_ylabel("g(r)")
+    ax[0, 1].set_xlabel(r"$r / d_0$")
+    ax[0, 1].set_ylabel(r"$g(r)$")
     ax[0, 1].set_title("(b)")
-    ax[0, 2].set_xlabel("theta (degrees)")
-    ax[0, 2].set_ylabel("P(theta) (1/degree)")
+    ax[0, 2].set_xlabel(r"$\theta$ (degrees)")
+    ax[0, 2].set_ylabel(r"$P(\theta)$ (1/degree)")
     ax[0, 2].set_xlim(40, 180)
     ax[0, 2].set_title("(c)")
     for a in ax[0]:

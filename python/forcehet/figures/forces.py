@@ -30,8 +30,8 @@ def pf_panel(ax, data, group: str, log: bool, labels=None, extra=()):
             key = "log" if log else "lin"
             ax.plot(pf[f"pf_{key}_centres"], pf[f"pf_{key}_density"], style, ms=3, color="k",
                     label=lab, mfc="none")
-    ax.set_xlabel("f = F / <F>")
-    ax.set_ylabel("P(f)")
+    ax.set_xlabel(r"$f = F / \langle F \rangle$")
+    ax.set_ylabel(r"$P(f)$")
     if log:
         ax.set_yscale("log")
         ax.set_xlim(0, 5)
@@ -53,6 +53,8 @@ def peak_table(data, group: str) -> dict:
 
 def fig5(data, out):
     """Fig. 5: P(f) of protocol (i), (a) linear with the s(f_peak) inset, (b) linear-log."""
+    data.need("i", ["C2", "C12"])
+    data.need("amorphous", ["A1", "A2"])
     extra = [("amorphous", "A1", "o"), ("amorphous", "A2", "-.")]
     labels = [lab for lab in data.labels("i") if lab != "C1"]
     fig, ax = figure(ncols=2)
@@ -68,7 +70,7 @@ def fig5(data, out):
     s = np.array([t["s"] for t in table.values()])
     inset.errorbar(1 - fp, s, xerr=[t["f_peak_err"] for t in table.values()],
                    yerr=[t["s_err"] for t in table.values()], fmt="o", ms=2)
-    inset.set_xlabel("1 - f_peak", fontsize=6)
+    inset.set_xlabel(r"$1 - f_{\rm peak}$", fontsize=6)
     inset.set_ylabel("s", fontsize=6)
     inset.tick_params(labelsize=5)
     return save(fig, out, "fig05_pf")
@@ -79,6 +81,7 @@ def fig4(data, out, grid: int = 16):
     colour scale for both panels."""
     from ..analysis import fcc_pressure, stress_map
 
+    data.need("i", ["C2", "C11"])
     maps = {}
     for lab in ("C2", "C11"):
         recs = data.records("i", lab)

@@ -56,13 +56,15 @@ def _pz_panel(ax, data, group, extra_groups=()):
             z, p = pooled_pz(obs)
             ax.plot(z, p, style, ms=3, color="k", label=lab)
     ax.set_xlabel("z")
-    ax.set_ylabel("P(z)")
+    ax.set_ylabel(r"$P(z)$")
     ax.set_xlim(3, 14)
     ax.legend(ncol=2)
 
 
 def fig1(data, out):
     """Fig. 1: P(z) of protocol (i) for C1..C12, A1 and A2."""
+    data.need("i")
+    data.need("amorphous", ["A1", "A2"])
     fig, ax = figure()
     _pz_panel(ax[0, 0], data, "i", [("amorphous", "A1", "--s"), ("amorphous", "A2", ":^")])
     ax[0, 0].set_title("Protocol (i): P(z)")
@@ -80,14 +82,15 @@ def _dz_panel(ax, data, group):
         x = np.linspace(0, max(LABELS[lab] for lab in WEAK_LABELS), 20)
         ax.plot(x, fit["slope"] * x, "k--",
                 label=f"C1-C7: delta z = {fit['slope']:.1f} delta N/N (R^2 = {fit['r2']:.3f})")
-    ax.set_xlabel("delta N / N")
-    ax.set_ylabel("delta z = 12 - z")
+    ax.set_xlabel(r"$\delta N / N$")
+    ax.set_ylabel(r"$\delta z = 12 - z$")
     ax.legend()
     return fit
 
 
 def fig2(data, out):
     """Fig. 2: delta z against delta N (protocol i), with the weak-regime line."""
+    data.need("i", ["C1", "C7"])
     fig, ax = figure()
     _dz_panel(ax[0, 0], data, "i")
     ax[0, 0].set_title("Protocol (i)")
@@ -106,14 +109,15 @@ def _theta_panel(ax, data, group, labels_styles):
         if obs:
             t, p = mean_theta(obs)
             ax.plot(t, p, style, label=lab)
-    ax.set_xlabel("theta (degrees)")
-    ax.set_ylabel("P(theta) (1/degree)")
+    ax.set_xlabel(r"$\theta$ (degrees)")
+    ax.set_ylabel(r"$P(\theta)$ (1/degree)")
     ax.set_xlim(40, 180)
     ax.legend()
 
 
 def fig3(data, out):
     """Fig. 3: P(theta) for C2 and C6 (top), C11 and C12 (bottom), protocol (i)."""
+    data.need("i", ["C2", "C6", "C11", "C12"])
     fig, ax = figure(nrows=2)
     _theta_panel(ax[0, 0], data, "i", [("C2", "--"), ("C6", "-")])
     _theta_panel(ax[1, 0], data, "i", [("C11", "--"), ("C12", "-")])
@@ -125,6 +129,7 @@ def fig6(data, out):
     """Fig. 6, protocol (ii): delta z, P(z), P(theta) for C6 and C10/C12, P(f)."""
     from .forces import pf_panel
 
+    data.need("ii", ["C2", "C6", "C10", "C12"])
     fig, ax = figure(ncols=3, nrows=2)
     _dz_panel(ax[0, 0], data, "ii")
     ax[0, 0].set_title("(a) protocol (ii)")

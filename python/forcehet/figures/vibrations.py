@@ -31,6 +31,8 @@ def fig9(data, out, bins: int = 24):
     """Fig. 9: low-omega D(omega) of protocol (i), with the fcc crystal's."""
     recs = _modes_records(data)
     ref = data.fcc_reference()
+    if not recs or ref is None or "omega" not in ref.observables:
+        raise KeyError("the store holds no modes of protocol (i) and of the fcc reference")
     fig, ax = figure()
     a = ax[0, 0]
     all_omega = [o["omega"] for o in recs.values()]
@@ -53,8 +55,8 @@ def fig9(data, out, bins: int = 24):
         o = ref.observables
         a.plot(centres, density_of_states(o["omega"], 3 * int(o["n"]), edges), "k--",
                label="fcc")
-    a.set_xlabel("omega (sqrt(k/m) / d0)")
-    a.set_ylabel("D(omega) (per mode)")
+    a.set_xlabel(r"$\omega$ ($\sqrt{k/m}$)")
+    a.set_ylabel(r"$D(\omega)$ (per mode)")
     a.set_title("Protocol (i): low-frequency density of states")
     a.legend(ncol=2)
     return save(fig, out, "fig09_dos")
@@ -88,11 +90,13 @@ def fig10(data, out):
     from ..relative import power_law_fit
 
     table = relative_table(data)
+    if not any("d_omega" in t for t in table.values()):
+        raise KeyError("the store holds no lowest modes relative to the fcc reference")
     fig, ax = figure()
     a = ax[0, 0]
     fits = {}
-    styles = {"d_omega": ("o", "none", "Delta omega"), "d_p": ("s", None, "Delta p"),
-              "d_epsilon": ("o", None, "Delta epsilon")}
+    styles = {"d_omega": ("o", "none", r"$\Delta\omega$"), "d_p": ("s", None, r"$\Delta p$"),
+              "d_epsilon": ("o", None, r"$\Delta\epsilon$")}
     for key, (marker, face, name) in styles.items():
         rows = [(t["delta_z"], abs(t[key])) for lab, t in table.items() if key in t]
         if not rows:
@@ -112,8 +116,8 @@ def fig10(data, out):
                                                      - np.log(wy)) ** 2))
             a.loglog(xs, power_law_fit(wx, wy, best)(xs), "k-", lw=0.8)
             fits[f"{key}_best_exponent"] = best
-    a.set_xlabel("delta z")
-    a.set_ylabel("|Delta X| relative to fcc")
+    a.set_xlabel(r"$\delta z$")
+    a.set_ylabel(r"$|\Delta X|$ relative to fcc")
     a.set_title("Relative to the fcc crystal at phi = 0.742")
     a.legend()
     paths = save(fig, out, "fig10_relative")
