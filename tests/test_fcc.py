@@ -31,8 +31,14 @@ PRINTED = {
 
 
 def test_closed_forms_match_physics_md():
-    got = {"phi_fcc": PHI_FCC, "a": A, "overlap": 1 - A, "force": FORCE,
-           "energy": ENERGY_PER_PARTICLE, "pressure": PRESSURE}
+    got = {
+        "phi_fcc": PHI_FCC,
+        "a": A,
+        "overlap": 1 - A,
+        "force": FORCE,
+        "energy": ENERGY_PER_PARTICLE,
+        "pressure": PRESSURE,
+    }
     for key, value in PRINTED.items():
         np.testing.assert_allclose(got[key], value, rtol=2e-10, err_msg=key)
     assert forcehet.PHI_FCC == pytest.approx(PHI_FCC, rel=1e-15)

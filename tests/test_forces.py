@@ -131,8 +131,10 @@ def test_forces_are_minus_gradient(name, pot):
             xp, xm = x.copy(), x.copy()
             xp[a, c] += h
             xm[a, c] -= h
-            fd[a, c] = -(forcehet.energy(p.with_positions(xp), pot)
-                         - forcehet.energy(p.with_positions(xm), pot)) / (2 * h)
+            fd[a, c] = -(
+                forcehet.energy(p.with_positions(xp), pot)
+                - forcehet.energy(p.with_positions(xm), pot)
+            ) / (2 * h)
     scale = np.abs(f).max()
     assert scale > 1e-3
     np.testing.assert_allclose(f, fd, rtol=0, atol=1e-6 * scale)
@@ -155,16 +157,18 @@ def test_stress_is_strain_derivative(name, pot):
     # Diagonal: the core's own energy of stretched boxes.
     for a in range(3):
         de = forcehet.energy(strained(p, a, h), pot) - forcehet.energy(strained(p, a, -h), pot)
-        np.testing.assert_allclose(sigma[a, a], -de / (2 * h) / vol, rtol=1e-6,
-                                   atol=1e-9 * np.abs(sigma).max())
+        np.testing.assert_allclose(
+            sigma[a, a], -de / (2 * h) / vol, rtol=1e-6, atol=1e-9 * np.abs(sigma).max()
+        )
     # All nine components: NumPy energy of strained branch vectors (a sheared box).
     for a in range(3):
         for b in range(3):
             eps = np.zeros((3, 3))
             eps[a, b] = h
             de = reference(p, pot, strain=eps)[0] - reference(p, pot, strain=-eps)[0]
-            np.testing.assert_allclose(sigma[a, b], -de / (2 * h) / vol, rtol=1e-6,
-                                       atol=1e-8 * np.abs(sigma).max())
+            np.testing.assert_allclose(
+                sigma[a, b], -de / (2 * h) / vol, rtol=1e-6, atol=1e-8 * np.abs(sigma).max()
+            )
     assert np.abs(sigma - np.diag(np.diag(sigma))).max() > 1e-4 * np.abs(sigma).max()
     np.testing.assert_allclose(forcehet.pressure(p, pot), np.trace(sigma) / 3, rtol=1e-14)
 
@@ -176,15 +180,19 @@ def test_pressure_of_uniform_compression():
     up = Packing(p.positions * (1 + h), p.radii, p.box * (1 + h))
     dn = Packing(p.positions * (1 - h), p.radii, p.box * (1 - h))
     dv = up.volume - dn.volume
-    np.testing.assert_allclose(forcehet.pressure(p), -(forcehet.energy(up)
-                                                       - forcehet.energy(dn)) / dv, rtol=1e-6)
+    np.testing.assert_allclose(
+        forcehet.pressure(p), -(forcehet.energy(up) - forcehet.energy(dn)) / dv, rtol=1e-6
+    )
 
 
 def test_two_spheres_by_hand():
     """Two spheres with overlap 0.1 across a periodic face: V = k h^2, F = 2 k h."""
     # Directly 2.2 apart; through the image at x - 3 = -0.75 only 0.8 (contact at 0.9).
-    p = Packing(np.array([[0.05, 1.0, 1.0], [2.25, 1.0, 1.0]]), np.array([0.45, 0.45]),
-                np.array([3.0, 2.0, 2.0]))
+    p = Packing(
+        np.array([[0.05, 1.0, 1.0], [2.25, 1.0, 1.0]]),
+        np.array([0.45, 0.45]),
+        np.array([3.0, 2.0, 2.0]),
+    )
     ev = forcehet.evaluate(p, k=2.0)
     assert ev["contacts"] == 1
     np.testing.assert_allclose(ev["energy"], 2.0 * 0.1**2, rtol=1e-12)

@@ -71,8 +71,9 @@ def test_residual_force_recomputed(minimised):
     # Net forces near 1e-12 are sums of contact forces near 0.1: their rounding depends on the
     # order of the sum (list with skin, fresh list), a few ulps of the contact forces.
     rounding = 100 * np.finfo(float).eps * fc.max()
-    np.testing.assert_allclose(res.max_force, np.linalg.norm(f_core, axis=1).max(), rtol=0,
-                               atol=rounding)
+    np.testing.assert_allclose(
+        res.max_force, np.linalg.norm(f_core, axis=1).max(), rtol=0, atol=rounding
+    )
     assert res.contacts == fc.size
     np.testing.assert_allclose(res.energy, forcehet.energy(p), rtol=1e-12)
     np.testing.assert_allclose(res.pressure, forcehet.pressure(p), rtol=1e-12)
@@ -92,8 +93,11 @@ def test_energy_decreased(minimised, start):
 def test_fire_and_cg_small_agree_on_minimum():
     """From the same start, both minimisers reach minima of low residual; on a tiny packing
     of 2 overlapping spheres both find the exact minimum (no overlap left)."""
-    p = forcehet.Packing(np.array([[1.0, 1.0, 1.0], [1.6, 1.1, 0.9]]), np.array([0.5, 0.5]),
-                         np.array([5.0, 5.0, 5.0]))
+    p = forcehet.Packing(
+        np.array([[1.0, 1.0, 1.0], [1.6, 1.1, 0.9]]),
+        np.array([0.5, 0.5]),
+        np.array([5.0, 5.0, 5.0]),
+    )
     for method in ("fire", "cg"):
         res = forcehet.minimize(p, method, force_tol=1e-12)
         assert res.converged
@@ -128,8 +132,9 @@ def test_progress_callback_and_interrupt(method):
 def test_callback_returning_none_keeps_going(method):
     p = forcehet.random_packing(100, PHI, seed=8)
     calls = []
-    res = forcehet.minimize(p, method, progress=lambda info: calls.append(info["step"]),
-                            progress_every=10)
+    res = forcehet.minimize(
+        p, method, progress=lambda info: calls.append(info["step"]), progress_every=10
+    )
     assert res.converged and len(calls) >= 1
 
 

@@ -63,8 +63,12 @@ def canonical(i, j, img):
 def core_pairs(x, radii, box, periodic, skin, brute_force):
     """The core's list as canonical keys; asserts no entry is listed twice."""
     i, j, shift = _core.neighbor_pairs(
-        np.ascontiguousarray(x, dtype=np.float64), radii, np.asarray(box, float),
-        tuple(periodic), skin, brute_force
+        np.ascontiguousarray(x, dtype=np.float64),
+        radii,
+        np.asarray(box, float),
+        tuple(periodic),
+        skin,
+        brute_force,
     )
     img = shift / np.asarray(box)
     # Shifts are exact multiples of L along periodic axes and 0 along open ones.
@@ -147,8 +151,9 @@ def test_fcc_one_cell_touches_twelve_images():
 def test_verlet_list_after_skin_crossing_moves():
     """The minimiser's Verlet list (small skin, many rebuilds, unwrapped drift) gives the same
     energy, forces and contact count as a fresh evaluation of the final positions."""
-    p0 = forcehet.random_packing(300, 0.80, seed=11, radii=np.random.default_rng(3).uniform(
-        0.4, 0.6, 300))
+    p0 = forcehet.random_packing(
+        300, 0.80, seed=11, radii=np.random.default_rng(3).uniform(0.4, 0.6, 300)
+    )
     for steps in (7, 60, 400):
         with pytest.warns(forcehet.ConvergenceWarning):
             res = forcehet.minimize(p0, "fire", max_steps=steps, skin=0.02)
@@ -158,7 +163,8 @@ def test_verlet_list_after_skin_crossing_moves():
         fresh = forcehet.evaluate(res.packing)
         np.testing.assert_allclose(res.energy, fresh["energy"], rtol=1e-12)
         np.testing.assert_allclose(
-            res.max_force, np.linalg.norm(fresh["forces"], axis=1).max(), rtol=1e-10)
+            res.max_force, np.linalg.norm(fresh["forces"], axis=1).max(), rtol=1e-10
+        )
         assert res.contacts == fresh["contacts"]
     # A big jump (no minimisation at all): far-moved particles, then the list of a new run.
     rng = np.random.default_rng(5)

@@ -1,6 +1,8 @@
 // Bindings of the contact network: contacts, coordination and rattlers.
 #include <pybind11/stl.h>
 
+#include <limits>
+
 #include "arrays.hpp"
 #include "forcehet/contacts.hpp"
 
@@ -35,6 +37,10 @@ py::dict contacts(const DoubleArray& positions, const DoubleArray& radii, const 
 
 std::vector<int> to_int(const IntArray& a, const std::string& name) {
   if (a.ndim() != 1) throw InvalidArgument(name + " must be one-dimensional");
+  // Narrowing to int must not wrap an out-of-range index onto a valid one.
+  for (py::ssize_t q = 0; q < a.size(); ++q)
+    if (a.data()[q] < 0 || a.data()[q] > std::numeric_limits<int>::max())
+      throw InvalidArgument(name + ": contact indices must lie in [0, n)");
   std::vector<int> v(a.data(), a.data() + a.size());
   return v;
 }

@@ -38,6 +38,7 @@ ContactList find_contacts(ConstPositionsRef x, ConstVectorRef radii, const Box& 
 }
 
 std::vector<int> coordination(const std::vector<int>& ci, const std::vector<int>& cj, int n) {
+  require(ci.size() == cj.size(), "contact arrays i and j must have the same length");
   std::vector<int> z(n, 0);
   for (std::size_t q = 0; q < ci.size(); ++q) {
     ++z[ci[q]];

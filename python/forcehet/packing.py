@@ -46,7 +46,10 @@ class Packing:
                 f"got {rad.shape}"
             )
         box = real_array(self.box, "box", (3,), positive=True)
-        per = tuple(bool(p) for p in np.broadcast_to(np.asarray(self.periodic, dtype=bool), (3,)))
+        flags = np.asarray(self.periodic)
+        if flags.shape not in ((), (3,)) or flags.dtype.kind not in "bi":
+            raise ValueError(f"periodic must be one or three booleans, got {self.periodic!r}")
+        per = tuple(bool(p) for p in np.broadcast_to(flags.astype(bool), (3,)))
         object.__setattr__(self, "positions", _frozen(pos))
         object.__setattr__(self, "radii", _frozen(rad))
         object.__setattr__(self, "box", _frozen(box))
