@@ -26,10 +26,10 @@ def test_fcc_pz_is_a_delta_at_12():
     assert out["z_mean"] == 12.0
     assert out["delta_z"] == 0.0
     assert out["rattler_fraction"] == 0.0
-    expected = np.zeros(13)
+    expected = np.zeros(21)
     expected[12] = 1.0
     np.testing.assert_array_equal(out["pz_prob"], expected)
-    np.testing.assert_array_equal(out["pz_values"], np.arange(13))
+    np.testing.assert_array_equal(out["pz_values"], np.arange(21))
     assert out["n_contacts"] == 6 * 108
 
 
@@ -65,7 +65,7 @@ def test_z_mean_and_pz_against_numpy():
     assert out["n_contacts"] == use.sum()
     assert out["z_mean"] == pytest.approx(z[~rat].mean(), rel=1e-14)
     assert out["delta_z"] == pytest.approx(12 - z[~rat].mean(), rel=1e-14)
-    pz = np.bincount(z[~rat], minlength=13) / (~rat).sum()
+    pz = np.bincount(z[~rat], minlength=21) / (~rat).sum()
     np.testing.assert_allclose(out["pz_prob"], pz[: out["pz_prob"].size], rtol=1e-14)
     assert out["pz_prob"].sum() == pytest.approx(1.0)
     assert out["rattler_fraction"] == pytest.approx(rat.mean())

@@ -83,3 +83,16 @@ def test_observe_drops_rattlers():
     assert out["rattler_fraction"] == pytest.approx(c.rattler_fraction)
     assert out["forces"].size == out["n_contacts"] == np.count_nonzero(c.backbone)
     assert np.all(out["particle_pressure"][c.rattlers] == 0.0)
+
+
+def test_ensemble_of_observe_over_seeds():
+    from forcehet import protocols
+
+    obs = [analysis.observe(protocols.vacancies(3, label="C6", seed=q).packing) for q in range(3)]
+    out = analysis.ensemble_mean(obs)
+    assert out["n"] == 3
+    dz = [o["delta_z"] for o in obs]
+    assert out["delta_z"] == pytest.approx(np.mean(dz))
+    assert out["delta_z_sem"] == pytest.approx(np.std(dz, ddof=1) / np.sqrt(3))
+    np.testing.assert_allclose(out["pz_prob"], np.mean([o["pz_prob"] for o in obs], axis=0))
+    assert out["theta_density"].shape == obs[0]["theta_density"].shape

@@ -5,7 +5,7 @@ contacts, removed iteratively) and their contacts are left out. Units: d0 = 1, k
 """
 
 from .angles import THETA_BINS, contact_angles
-from .coordination import Z_FCC, coordination
+from .coordination import PZ_MAX, Z_FCC, coordination
 from .ensemble import ensemble_mean
 from .force_distribution import force_distribution, gaussian_peak_fit, pooled_force_distribution
 from .observe import observe
@@ -13,6 +13,7 @@ from .rdf import radial_distribution
 from .stress import fcc_pressure, particle_pressure, particle_stress, stress_map
 
 __all__ = [
+    "PZ_MAX",
     "THETA_BINS",
     "Z_FCC",
     "contact_angles",

@@ -8,6 +8,9 @@ from ._common import as_contacts
 
 #: The coordination of every particle of the fcc crystal.
 Z_FCC = 12
+#: P(z) is reported on z = 0..PZ_MAX at least (longer only if some z exceeds it), so that the
+#: arrays of different configurations have one shape and can be averaged.
+PZ_MAX = 20
 
 
 def coordination(obj, contacts=None) -> dict:
@@ -28,14 +31,14 @@ def coordination(obj, contacts=None) -> dict:
         "z_mean": 2 C_b / N_nr (C_b backbone contacts, N_nr non-rattlers; 0 if none);
         "delta_z": 12 - z_mean;
         "n_contacts": C_b; "n_rattlers"; "rattler_fraction": n_rattlers / N;
-        "pz_values" (K,) int64: the contact numbers 0..max z;
+        "pz_values" (K,) int64: the contact numbers 0..max(PZ_MAX, max z);
         "pz_prob" (K,): P(z), the fraction of non-rattlers with z contacts (sums to 1).
     """
     c = as_contacts(obj, contacts)
     z = np.asarray(c.z_backbone, dtype=np.int64)
     rattlers = np.asarray(c.rattlers, dtype=bool)
     z_nr = z[~rattlers]
-    counts = np.bincount(z_nr, minlength=Z_FCC + 1) if z_nr.size else np.zeros(Z_FCC + 1, int)
+    counts = np.bincount(z_nr, minlength=PZ_MAX + 1) if z_nr.size else np.zeros(PZ_MAX + 1, int)
     n_contacts = int(np.count_nonzero(c.backbone))
     z_mean = 2.0 * n_contacts / z_nr.size if z_nr.size else 0.0
     return {
