@@ -42,6 +42,7 @@ def test_vacancies_by_label_counts_and_reproducibility():
     assert r.packing.phi == pytest.approx(0.742, rel=1e-12)
     assert r.minimization.converged and r.jammed
     again = protocols.vacancies(4, 0.06, seed=3)
+    assert again.params["label"] == "C6"  # the fraction is named
     np.testing.assert_array_equal(again.packing.positions, r.packing.positions)
     np.testing.assert_array_equal(again.selected, r.selected)
     remade = protocols.remake(r.params)

@@ -20,7 +20,7 @@ import numpy as np
 
 from ._validate import integer, real_number
 from .contacts import contacts
-from .labels import fraction_of
+from .labels import LABELS, fraction_of
 from .lattice import fcc, random_packing
 from .minimize import DEFAULT_FTOL, MinimizeResult, minimize
 from .packing import Packing
@@ -68,7 +68,10 @@ def _fraction(fraction, label) -> tuple:
         return fraction_of(label), label
     if fraction is None:
         raise ValueError("fraction: give a fraction in [0, 1) or a label ('C1'..'C12')")
-    return real_number(fraction, "fraction", low=0.0, high=1.0, high_open=True), None
+    fraction = real_number(fraction, "fraction", low=0.0, high=1.0, high_open=True)
+    # A fraction that is one of the study's names gets its label (C6 for 0.06), else None.
+    named = [name for name, value in LABELS.items() if value == fraction]
+    return fraction, (named[0] if named else None)
 
 
 def _count(fraction: float, n: int) -> int:
@@ -112,7 +115,7 @@ def _choose(cells, fraction, label, phi, seed):
         raise ValueError(f"fraction {fraction} would select all {crystal.n} particles")
     rng = np.random.default_rng(seed)
     selected = np.sort(rng.choice(crystal.n, size=n_sel, replace=False))
-    cells_param = cells if np.ndim(cells) == 0 else [int(c) for c in cells]
+    cells_param = int(cells) if np.ndim(cells) == 0 else [int(c) for c in cells]
     params = dict(
         cells=cells_param, fraction=fraction, label=label, phi=phi, seed=seed, n_initial=crystal.n
     )
