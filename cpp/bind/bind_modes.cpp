@@ -83,6 +83,7 @@ Factorization factorization_kind(const std::string& name) {
 py::dict lowest_modes_csr(const Int32Array& indptr, const Int32Array& indices,
                           const DoubleArray& data, long dim, int nev, int ncv, double sigma,
                           int maxit, double tol, const std::string& factorization,
+                          const std::string& ordering,
                           bool deflate_translations, unsigned long long seed,
                           bool eigenvectors) {
   const SparseMatrix H = from_csr(indptr, indices, data, dim);
@@ -93,6 +94,9 @@ py::dict lowest_modes_csr(const Int32Array& indptr, const Int32Array& indices,
   o.maxit = maxit;
   o.tol = tol;
   o.factorization = factorization_kind(factorization);
+  if (ordering != "amd" && ordering != "metis")
+    throw InvalidArgument("ordering must be 'amd' or 'metis', got '" + ordering + "'");
+  o.ordering = ordering == "metis" ? Ordering::metis : Ordering::amd;
   o.deflate_translations = deflate_translations;
   o.seed = seed;
   ModesResult r;
@@ -132,6 +136,7 @@ void bind_modes(py::module_& m) {
         py::arg("indices").noconvert(), py::arg("data").noconvert(), py::arg("dim"),
         py::arg("nev"), py::arg("ncv") = 0, py::arg("sigma") = 0.0, py::arg("maxit") = 1000,
         py::arg("tol") = 1e-10, py::arg("factorization") = "ldlt",
+        py::arg("ordering") = "amd",
         py::arg("deflate_translations") = true, py::arg("seed") = 12345ULL,
         py::arg("eigenvectors") = false,
         "Lowest nev eigenpairs of a symmetric CSR matrix by shift-invert Lanczos (Spectra) "

@@ -8,6 +8,7 @@
 #ifdef FORCEHET_HAVE_CHOLMOD
 #include <Eigen/CholmodSupport>
 #endif
+#include <stdexcept>
 
 namespace forcehet {
 
@@ -35,11 +36,34 @@ void project_out_translations(double* v, Eigen::Index dim) {
 
 /// The shift-solve operator Spectra's SymEigsShiftSolver needs (rows, cols, set_shift,
 /// perform_op), wrapping any Eigen sparse Cholesky-type solver.
+#ifdef FORCEHET_HAVE_CHOLMOD
+/// Eigen ordering functor: METIS nested dissection through CHOLMOD (which links METIS), so
+/// that Eigen's SimplicialLDLT can use the same fill-reducing ordering as CHOLMOD.
+struct CholmodMetisOrdering {
+  using PermutationType = Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int>;
+  template <class MatrixType>
+  void operator()(const MatrixType& a, PermutationType& perm) const {
+    SparseMatrix full = a;  // both triangles (Eigen passes the full symmetric matrix)
+    cholmod_common common;
+    cholmod_start(&common);
+    cholmod_sparse view = Eigen::viewAsCholmod(full);
+    view.stype = -1;  // symmetric, lower triangle: order A, not A A^T
+    perm.resize(full.rows());
+    const int ok = cholmod_metis(&view, nullptr, 0, 1, perm.indices().data(), &common);
+    cholmod_finish(&common);
+    if (!ok) throw NumericalError("METIS ordering failed in CHOLMOD");
+  }
+};
+#endif
+
 template <class Solver>
 class DeflatedShiftSolve {
  public:
   using Scalar = double;
-  DeflatedShiftSolve(const SparseMatrix& H, bool deflate) : H_(H), deflate_(deflate) {}
+  DeflatedShiftSolve(const SparseMatrix& H, bool deflate, Ordering ordering)
+      : H_(H), deflate_(deflate) {
+    configure(ordering);
+  }
   Eigen::Index rows() const { return H_.rows(); }
   Eigen::Index cols() const { return H_.cols(); }
 
@@ -69,6 +93,7 @@ class DeflatedShiftSolve {
   }
 
   long factor_nonzeros() const;
+  void configure(Ordering ordering);
   double factor_seconds = 0.0;
   mutable long operations = 0;
 
@@ -80,17 +105,30 @@ class DeflatedShiftSolve {
   mutable Eigen::VectorXd tmp_;
 };
 
-using Ldlt = Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower>;
+// Eigen's simplicial LDLT with AMD (Eigen's own) or METIS (through CHOLMOD) ordering.
+template <class Order>
+using LdltWith = Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Order>;
+using LdltAmd = LdltWith<Eigen::AMDOrdering<int>>;
 
-// LDLT succeeds on indefinite matrices: positive definiteness is the sign of D.
-template <>
-bool DeflatedShiftSolve<Ldlt>::positive_pivots() const {
-  return solver_.vectorD().minCoeff() > 0.0;
-}
-template <>
-long DeflatedShiftSolve<Ldlt>::factor_nonzeros() const {
-  return static_cast<long>(solver_.matrixL().nestedExpression().nonZeros()) + H_.rows();
-}
+// The ordering of LDLT is its type; the run-time option was resolved when choosing it.
+#define FORCEHET_LDLT_HOOKS(TYPE)                                                     \
+  template <>                                                                         \
+  void DeflatedShiftSolve<TYPE>::configure(Ordering) {}                               \
+  /* LDLT succeeds on indefinite matrices: positive definiteness is the sign of D. */ \
+  template <>                                                                         \
+  bool DeflatedShiftSolve<TYPE>::positive_pivots() const {                            \
+    return solver_.vectorD().minCoeff() > 0.0;                                        \
+  }                                                                                   \
+  template <>                                                                         \
+  long DeflatedShiftSolve<TYPE>::factor_nonzeros() const {                            \
+    return static_cast<long>(solver_.matrixL().nestedExpression().nonZeros());        \
+  }
+FORCEHET_LDLT_HOOKS(LdltAmd)
+#ifdef FORCEHET_HAVE_CHOLMOD
+using LdltMetis = LdltWith<CholmodMetisOrdering>;
+FORCEHET_LDLT_HOOKS(LdltMetis)
+#endif
+#undef FORCEHET_LDLT_HOOKS
 
 #ifdef FORCEHET_HAVE_CHOLMOD
 using Cholmod = Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower>;
@@ -100,6 +138,13 @@ bool DeflatedShiftSolve<Cholmod>::positive_pivots() const {
   return true;
 }
 template <>
+void DeflatedShiftSolve<Cholmod>::configure(Ordering ordering) {
+  cholmod_common& c = solver_.cholmod();
+  c.nmethods = 1;  // one ordering, no trial of several
+  c.method[0].ordering = ordering == Ordering::metis ? CHOLMOD_METIS : CHOLMOD_AMD;
+  c.postorder = 1;
+}
+template <>
 long DeflatedShiftSolve<Cholmod>::factor_nonzeros() const {
   // The number of nonzeros of L, as CHOLMOD counts it after the numeric factorisation.
   return static_cast<long>(const_cast<Cholmod&>(solver_).cholmod().lnz);
@@ -107,7 +152,7 @@ long DeflatedShiftSolve<Cholmod>::factor_nonzeros() const {
 #endif
 
 template <class Solver>
-ModesResult run(const SparseMatrix& H, const ModesOptions& o, const char* name) {
+ModesResult run(const SparseMatrix& H, const ModesOptions& o, const std::string& name) {
   const Eigen::Index dim = H.rows();
   ModesResult res;
   res.factorization = name;
@@ -117,7 +162,7 @@ ModesResult run(const SparseMatrix& H, const ModesOptions& o, const char* name) 
   res.ncv = static_cast<int>(std::min<Eigen::Index>(res.ncv, dim - 3));
   require(res.ncv > o.nev, "ncv must exceed the number of modes (and be at most dim - 3)");
 
-  DeflatedShiftSolve<Solver> op(H, o.deflate_translations);
+  DeflatedShiftSolve<Solver> op(H, o.deflate_translations, o.ordering);
   Spectra::SymEigsShiftSolver<DeflatedShiftSolve<Solver>> eigs(op, o.nev, res.ncv, res.sigma);
   res.factor_seconds = op.factor_seconds;
   res.factor_nonzeros = op.factor_nonzeros();
@@ -177,17 +222,18 @@ ModesResult lowest_modes(const SparseMatrix& H, const ModesOptions& o) {
                                 std::to_string(dim - 4) + " modes; use the dense solver");
   require(o.sigma <= 0.0, "sigma must be <= 0 (0: automatic)");
   require(o.maxit >= 1 && o.tol > 0.0, "maxit must be >= 1 and tol > 0");
-  switch (o.factorization) {
-    case Factorization::cholmod:
-#ifdef FORCEHET_HAVE_CHOLMOD
-      return run<Cholmod>(H, o, "cholmod");
+  const bool metis = o.ordering == Ordering::metis;
+#ifndef FORCEHET_HAVE_CHOLMOD
+  require(o.factorization == Factorization::ldlt && !metis,
+          "this build of forcehet has no CHOLMOD (nor METIS): use factorization='ldlt', "
+          "ordering='amd'");
+  return run<LdltAmd>(H, o, "ldlt-amd");
 #else
-      throw InvalidArgument("this build of forcehet has no CHOLMOD: use factorization='ldlt'");
+  if (o.factorization == Factorization::cholmod)
+    return run<Cholmod>(H, o, metis ? "cholmod-metis" : "cholmod-amd");
+  if (metis) return run<LdltMetis>(H, o, "ldlt-metis");
+  return run<LdltAmd>(H, o, "ldlt-amd");
 #endif
-    case Factorization::ldlt:
-    default:
-      return run<Ldlt>(H, o, "ldlt");
-  }
 }
 
 }  // namespace forcehet

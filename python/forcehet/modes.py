@@ -8,8 +8,8 @@ translations are exact zero modes of the Hessian (periodic or not). Both solvers
 exactly, never by a threshold: the sparse solver runs shift-invert Lanczos on
 Q (H - sigma I)^{-1} Q with Q the projector orthogonal to the translations (subtracting the
 mean displacement; see cpp/include/forcehet/modes.hpp), the dense solver diagonalises
-H - P, with P the projector on the translations, which moves them to eigenvalue -1 exactly
-below the rest of the spectrum. Any further zero mode, |lambda| <= zero_tol * ||H|| (||H|| the
+H - s P, with P the projector on the translations and s = 2 ||H|| + 1, which moves them to
+the eigenvalue -s exactly, below the rest of the spectrum. Any further zero mode, |lambda| <= zero_tol * ||H|| (||H|| the
 largest absolute row sum, a bound on the spectrum), exists only when rattlers were kept
 (``remove_rattlers=False``: 3 zero modes per particle without contacts, more for floppy
 groups) or the packing is not rigid. Such modes are also excluded from the frequencies and
@@ -34,8 +34,11 @@ from .potential import check_potential
 
 SOLVERS = ("auto", "sparse", "dense")
 FACTORIZATIONS = ("auto", "ldlt", "cholmod")
+ORDERINGS = ("auto", "amd", "metis")
 #: The faster factorisation on the study's N = 16,384 Hessian (docs/performance.md).
 DEFAULT_FACTORIZATION = "cholmod" if _core.have_cholmod else "ldlt"
+#: METIS nested dissection (through CHOLMOD) fills far less than AMD on 3D contact networks.
+DEFAULT_ORDERING = "metis" if _core.have_cholmod else "amd"
 #: "auto" uses the dense solver up to this many Hessian rows (N_nr = 500) or for k = None.
 DENSE_AUTO_MAX_ROWS = 1500
 #: The dense solver refuses Hessians larger than this (12,000 rows: 1.2 GB per matrix copy).
@@ -106,7 +109,8 @@ class Modes:
         kept: (N,) bool mask of the particles in the Hessian (non-rattlers).
         n_zero_modes_excluded: translations (3) plus any further zero mode (module docstring).
         n_rows: 3 N_nr, the number of modes in all (the normalisation of D(omega)).
-        solver: "sparse" or "dense"; factorization: "ldlt", "cholmod" or None (dense).
+        solver: "sparse" or "dense"; factorization: "ldlt-amd", "ldlt-metis",
+            "cholmod-amd", "cholmod-metis" or None (dense).
         info: timings (seconds), sigma, ncv, Lanczos iterations, factor nonzeros, seed.
     """
 
@@ -179,16 +183,18 @@ def _dense(H: sp.csr_matrix, n_wanted: int | None) -> tuple:
         raise ValueError(f"the dense solver takes at most {DENSE_MAX_ROWS} Hessian rows, this "
                          f"one has {dim}: use solver='sparse'")
     A = H.toarray()
-    # H - P: P projects on the uniform translations (1/n_p in each same-component entry).
+    # H - s P: P projects on the uniform translations (1/n_p in each same-component entry);
+    # s beyond the Gershgorin bound puts them below every other eigenvalue, even negative ones.
     n_p = dim // 3
+    s = 2.0 * _row_bound(H) + 1.0
     for c in range(3):
-        A[c::3, c::3] -= 1.0 / n_p
+        A[c::3, c::3] -= s / n_p
     if n_wanted is None:
         lam, U = scipy.linalg.eigh(A, driver="evd")
     else:
         lam, U = scipy.linalg.eigh(A, subset_by_index=(0, min(dim - 1, n_wanted + 2)),
                                    driver="evr")
-    if not np.allclose(lam[:3], -1.0, atol=1e-8):
+    if not np.allclose(lam[:3], -s, rtol=1e-10):
         raise RuntimeError(f"translations not deflated: lowest eigenvalues {lam[:3]}")
     return lam[3:], U[:, 3:]
 
@@ -203,6 +209,7 @@ def modes(
     stiffness: float = 1.0,
     remove_rattlers: bool = True,
     factorization: str = "auto",
+    ordering: str = "auto",
     sigma: float | None = None,
     ncv: int | None = None,
     tol: float = 1e-10,
@@ -224,6 +231,8 @@ def modes(
         remove_rattlers: remove rattlers first (default; see the module docstring otherwise).
         factorization: sparse only: "ldlt" (Eigen SimplicialLDLT), "cholmod" (CHOLMOD
             supernodal LLT) or "auto" (DEFAULT_FACTORIZATION).
+        ordering: sparse only: fill-reducing ordering "amd", "metis" (METIS nested
+            dissection through CHOLMOD) or "auto" (DEFAULT_ORDERING).
         sigma: sparse shift < 0; None: -1e-4 times the mean diagonal entry of H.
         ncv: Lanczos basis size (> k); None: max(2k + 1, k + 20).
         tol, maxit: Lanczos tolerance and restart limit.
@@ -244,6 +253,9 @@ def modes(
     factorization = choice(factorization, "factorization", FACTORIZATIONS)
     if factorization == "auto":
         factorization = DEFAULT_FACTORIZATION
+    ordering = choice(ordering, "ordering", ORDERINGS)
+    if ordering == "auto":
+        ordering = DEFAULT_ORDERING
     zero_tol = real_number(zero_tol, "zero_tol", low=0.0, high=1e-3, low_open=True)
     tol = real_number(tol, "tol", low=0.0, high=1e-2, low_open=True)
     maxit = integer(maxit, "maxit", low=1)
@@ -275,7 +287,7 @@ def modes(
     else:
         r = _core.lowest_modes_csr(
             h["indptr"], h["indices"], h["data"], dim, k, ncv or 0, sigma or 0.0, maxit, tol,
-            factorization, True, seed, True)
+            factorization, ordering, True, seed, True)
         lam, U = r["eigenvalues"], r["eigenvectors"]
         fact = r["factorization"]
         info.update({key: r[key] for key in ("sigma", "ncv", "iterations", "operations",

@@ -21,6 +21,9 @@
 namespace forcehet {
 
 enum class Factorization { ldlt, cholmod };
+/// Fill-reducing ordering: AMD, or METIS nested dissection (through CHOLMOD; far less fill on
+/// 3D contact networks).
+enum class Ordering { amd, metis };
 
 /// True when the core was built with CHOLMOD (FORCEHET_HAVE_CHOLMOD).
 bool have_cholmod();
@@ -32,6 +35,7 @@ struct ModesOptions {
   int maxit = 1000;      ///< Lanczos restarts
   double tol = 1e-10;    ///< relative tolerance of the Ritz values of the inverted operator
   Factorization factorization = Factorization::ldlt;
+  Ordering ordering = Ordering::amd;
   bool deflate_translations = true;
   unsigned long long seed = 12345;  ///< seed of the starting vector (mt19937_64)
 };
