@@ -33,9 +33,16 @@ def c6_packing(cells: int = 16, fraction: float = 0.06, seed: int = 1, phi: floa
     p = p.subset(keep).with_phi(phi)
     t0 = time.perf_counter()
     r = fh.minimize(p, "cg", force_tol=1e-13, max_steps=2_000_000)
-    meta = {"cells": cells, "fraction": fraction, "seed": seed, "phi": phi,
-            "minimize_seconds": time.perf_counter() - t0, "steps": r.steps,
-            "converged": bool(r.converged), "max_force": r.max_force}
+    meta = {
+        "cells": cells,
+        "fraction": fraction,
+        "seed": seed,
+        "phi": phi,
+        "minimize_seconds": time.perf_counter() - t0,
+        "steps": r.steps,
+        "converged": bool(r.converged),
+        "max_force": r.max_force,
+    }
     q = r.packing
     np.savez(path, positions=q.positions, radii=q.radii, box=q.box, **meta)
     return q, meta

@@ -63,7 +63,8 @@ def test_fcc_lowest_modes_at_the_smallest_wave_vectors():
     ref = relative.fcc_reference(PHI, cells=4)
     assert m.lowest_frequency == pytest.approx(ref.omega_min, rel=1e-10)
     assert np.linalg.norm(ref.q_min) == pytest.approx(
-        2.0 * np.pi * np.sqrt(2.0) / (4 * ref.a * np.sqrt(2.0)), rel=1e-12)
+        2.0 * np.pi * np.sqrt(2.0) / (4 * ref.a * np.sqrt(2.0)), rel=1e-12
+    )
     q = np.array(ref.q_min)
     nbrs = [v for v in itertools.product((-1, 0, 1), repeat=3) if np.count_nonzero(v) == 2]
     n = np.array(nbrs, float) / np.sqrt(2.0)
@@ -105,11 +106,13 @@ def test_rattlers_kept_give_documented_extra_zero_modes():
     p = _jammed()
     c = fh.contacts(p)
     assert c.n_rattlers > 0 and np.all(c.z[c.rattlers] == 0)  # free rattlers here
-    m = modes(p, k=None, remove_rattlers=False)
+    m = modes(p, k=60, remove_rattlers=False, solver="dense")
     assert m.n_rows == 3 * p.n
     assert m.n_zero_modes_excluded == 3 + 3 * c.n_rattlers
-    ref = modes(p, k=None)
-    np.testing.assert_allclose(m.eigenvalues, ref.eigenvalues, rtol=1e-9, atol=1e-12)
+    # The rattler zero modes take places among the k lowest: fewer frequencies come back.
+    assert len(m) == 60 - 3 * c.n_rattlers
+    ref = modes(p, k=60)
+    np.testing.assert_allclose(m.eigenvalues, ref.eigenvalues[: len(m)], rtol=1e-9)
 
 
 @pytest.mark.parametrize("factorization", ["ldlt", "cholmod"])
@@ -120,8 +123,9 @@ def test_sparse_equals_dense_and_residuals_are_small(factorization, ordering):
     p = _jammed(seed=3)
     H = hessian(p)
     dense = modes(p, k=12, eigenvectors=True, solver="dense")
-    sparse = modes(p, k=12, eigenvectors=True, solver="sparse", factorization=factorization,
-                   ordering=ordering)
+    sparse = modes(
+        p, k=12, eigenvectors=True, solver="sparse", factorization=factorization, ordering=ordering
+    )
     assert sparse.factorization == f"{factorization}-{ordering}"
     np.testing.assert_allclose(sparse.eigenvalues, dense.eigenvalues, rtol=1e-9)
     for m in (dense, sparse):
@@ -187,7 +191,8 @@ def test_power_law_fit_and_relative_values():
     np.testing.assert_allclose(fit(x), 3.0 * x**2, rtol=1e-12)
     noisy = 0.5 * x * np.array([1.1, 0.9, 1.05, 0.95])
     assert relative.power_law_fit(x, noisy, 1).amplitude == pytest.approx(
-        0.5 * np.exp(np.mean(np.log([1.1, 0.9, 1.05, 0.95]))), rel=1e-12)
+        0.5 * np.exp(np.mean(np.log([1.1, 0.9, 1.05, 0.95]))), rel=1e-12
+    )
     with pytest.raises(ValueError):
         relative.power_law_fit(x, x[:2], 1)
     ref = relative.fcc_reference(PHI)

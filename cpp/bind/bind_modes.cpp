@@ -118,6 +118,8 @@ py::dict lowest_modes_csr(const Int32Array& indptr, const Int32Array& indices,
   out["operations"] = r.operations;
   out["factor_seconds"] = r.factor_seconds;
   out["solve_seconds"] = r.solve_seconds;
+  out["factor_cpu_seconds"] = r.factor_cpu_seconds;
+  out["solve_cpu_seconds"] = r.solve_cpu_seconds;
   out["factor_nonzeros"] = r.factor_nonzeros;
   out["factorization"] = r.factorization;
   out["seed"] = seed;

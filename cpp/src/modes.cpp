@@ -4,6 +4,7 @@
 #include <Spectra/SymEigsShiftSolver.h>
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <random>
 #ifdef FORCEHET_HAVE_CHOLMOD
 #include <Eigen/CholmodSupport>
@@ -25,6 +26,11 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+// Processor time of the whole process (all threads): on a loaded machine it measures the
+// work where the wall clock measures the queue.
+double cpu_seconds_since(std::clock_t c0) {
+  return static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
 }
 
 /// Remove the mean of each Cartesian component over particles: the projector Q.
@@ -72,8 +78,10 @@ class DeflatedShiftSolve {
     I.setIdentity();
     const SparseMatrix A = H_ - sigma * I;
     const auto t0 = Clock::now();
+    const std::clock_t c0 = std::clock();
     solver_.compute(A);
     factor_seconds = seconds_since(t0);
+    factor_cpu_seconds = cpu_seconds_since(c0);
     if (solver_.info() != Eigen::Success || !positive_pivots())
       throw NumericalError(
           "H - sigma I is not positive definite (sigma = " + std::to_string(sigma) +
@@ -95,6 +103,7 @@ class DeflatedShiftSolve {
   long factor_nonzeros() const;
   void configure(Ordering ordering);
   double factor_seconds = 0.0;
+  double factor_cpu_seconds = 0.0;
   mutable long operations = 0;
 
  private:
@@ -165,6 +174,7 @@ ModesResult run(const SparseMatrix& H, const ModesOptions& o, const std::string&
   DeflatedShiftSolve<Solver> op(H, o.deflate_translations, o.ordering);
   Spectra::SymEigsShiftSolver<DeflatedShiftSolve<Solver>> eigs(op, o.nev, res.ncv, res.sigma);
   res.factor_seconds = op.factor_seconds;
+  res.factor_cpu_seconds = op.factor_cpu_seconds;
   res.factor_nonzeros = op.factor_nonzeros();
 
   // A seeded random start vector without translation component.
@@ -175,10 +185,12 @@ ModesResult run(const SparseMatrix& H, const ModesOptions& o, const std::string&
   if (o.deflate_translations) project_out_translations(v0.data(), dim);
 
   const auto t0 = Clock::now();
+  const std::clock_t c0 = std::clock();
   eigs.init(v0.data());
   const Eigen::Index nconv =
       eigs.compute(Spectra::SortRule::LargestMagn, o.maxit, o.tol, Spectra::SortRule::SmallestAlge);
   res.solve_seconds = seconds_since(t0);
+  res.solve_cpu_seconds = cpu_seconds_since(c0);
   if (eigs.info() != Spectra::CompInfo::Successful || nconv < o.nev)
     throw NumericalError("Lanczos did not converge: " + std::to_string(nconv) + " of " +
                          std::to_string(o.nev) + " modes after " + std::to_string(o.maxit) +

@@ -9,8 +9,9 @@ exactly, never by a threshold: the sparse solver runs shift-invert Lanczos on
 Q (H - sigma I)^{-1} Q with Q the projector orthogonal to the translations (subtracting the
 mean displacement; see cpp/include/forcehet/modes.hpp), the dense solver diagonalises
 H - s P, with P the projector on the translations and s = 2 ||H|| + 1, which moves them to
-the eigenvalue -s exactly, below the rest of the spectrum. Any further zero mode, |lambda| <= zero_tol * ||H|| (||H|| the
-largest absolute row sum, a bound on the spectrum), exists only when rattlers were kept
+the eigenvalue -s exactly, below the rest of the spectrum. Any further zero mode,
+|lambda| <= zero_tol * ||H|| (||H|| the largest absolute row sum, a bound on the spectrum),
+exists only when rattlers were kept
 (``remove_rattlers=False``: 3 zero modes per particle without contacts, more for floppy
 groups) or the packing is not rigid. Such modes are also excluded from the frequencies and
 counted in ``Modes.n_zero_modes_excluded`` (3 for a rigid packing with rattlers removed), so
@@ -49,8 +50,9 @@ ZERO_TOL = 1e-10
 
 def _hessian_arrays(p: Packing, potential: str, k: float, remove_rattlers: bool) -> dict:
     potential, k = check_potential(potential, k)
-    return _core.hessian(p.positions, p.radii, p.box, p.periodic, potential, k,
-                         bool(remove_rattlers))
+    return _core.hessian(
+        p.positions, p.radii, p.box, p.periodic, potential, k, bool(remove_rattlers)
+    )
 
 
 def _csr(h: dict) -> sp.csr_matrix:
@@ -138,7 +140,7 @@ class Modes:
     def __len__(self) -> int:
         return int(self.eigenvalues.size)
 
-    def density_of_states(self, bins=50, range=None) -> tuple:  # noqa: A002 (numpy's name)
+    def density_of_states(self, bins=50, range=None) -> tuple:
         """D(omega): histogram of the computed frequencies, normalised per mode.
 
         D = counts / (3 N_nr * bin width), so that integrating D over every mode of the
@@ -180,8 +182,10 @@ def _dense(H: sp.csr_matrix, n_wanted: int | None) -> tuple:
     """Lowest n_wanted (None: all) eigenpairs of H above the 3 translations."""
     dim = H.shape[0]
     if dim > DENSE_MAX_ROWS:
-        raise ValueError(f"the dense solver takes at most {DENSE_MAX_ROWS} Hessian rows, this "
-                         f"one has {dim}: use solver='sparse'")
+        raise ValueError(
+            f"the dense solver takes at most {DENSE_MAX_ROWS} Hessian rows, this "
+            f"one has {dim}: use solver='sparse'"
+        )
     A = H.toarray()
     # H - s P: P projects on the uniform translations (1/n_p in each same-component entry);
     # s beyond the Gershgorin bound puts them below every other eigenvalue, even negative ones.
@@ -192,8 +196,7 @@ def _dense(H: sp.csr_matrix, n_wanted: int | None) -> tuple:
     if n_wanted is None:
         lam, U = scipy.linalg.eigh(A, driver="evd")
     else:
-        lam, U = scipy.linalg.eigh(A, subset_by_index=(0, min(dim - 1, n_wanted + 2)),
-                                   driver="evr")
+        lam, U = scipy.linalg.eigh(A, subset_by_index=(0, min(dim - 1, n_wanted + 2)), driver="evr")
     if not np.allclose(lam[:3], -s, rtol=1e-10):
         raise RuntimeError(f"translations not deflated: lowest eigenvalues {lam[:3]}")
     return lam[3:], U[:, 3:]
@@ -269,34 +272,64 @@ def modes(
     H = _csr(h)
     dim = H.shape[0]
     if k is not None and k > dim - 3:
-        raise ValueError(f"k must be at most 3 N_nr - 3 = {dim - 3} (N_nr = {dim // 3} "
-                         f"particles are left after rattler removal), got {k}")
+        raise ValueError(
+            f"k must be at most 3 N_nr - 3 = {dim - 3} (N_nr = {dim // 3} "
+            f"particles are left after rattler removal), got {k}"
+        )
     if solver == "auto":
         dense = k is None or dim <= DENSE_AUTO_MAX_ROWS or k > dim // 4
         solver = "dense" if dense else "sparse"
     if solver == "sparse" and k is None:
         raise ValueError("solver='sparse' needs a number of modes k (k=None is dense only)")
     if solver == "sparse" and k > dim - 4:
-        raise ValueError(f"the sparse solver finds at most {dim - 4} modes here: use "
-                         "solver='dense'")
-    info = {"hessian_seconds": float(h["seconds"]), "contacts": int(h["contacts"]),
-            "seed": seed}
+        raise ValueError(
+            f"the sparse solver finds at most {dim - 4} modes here: use solver='dense'"
+        )
+    info = {"hessian_seconds": float(h["seconds"]), "contacts": int(h["contacts"]), "seed": seed}
     if solver == "dense":
         lam, U = _dense(H, k)
         fact = None
     else:
         r = _core.lowest_modes_csr(
-            h["indptr"], h["indices"], h["data"], dim, k, ncv or 0, sigma or 0.0, maxit, tol,
-            factorization, ordering, True, seed, True)
+            h["indptr"],
+            h["indices"],
+            h["data"],
+            dim,
+            k,
+            ncv or 0,
+            sigma or 0.0,
+            maxit,
+            tol,
+            factorization,
+            ordering,
+            True,
+            seed,
+            True,
+        )
         lam, U = r["eigenvalues"], r["eigenvectors"]
         fact = r["factorization"]
-        info.update({key: r[key] for key in ("sigma", "ncv", "iterations", "operations",
-                                             "factor_seconds", "solve_seconds",
-                                             "factor_nonzeros")})
+        info.update(
+            {
+                key: r[key]
+                for key in (
+                    "sigma",
+                    "ncv",
+                    "iterations",
+                    "operations",
+                    "factor_seconds",
+                    "solve_seconds",
+                    "factor_cpu_seconds",
+                    "solve_cpu_seconds",
+                    "factor_nonzeros",
+                )
+            }
+        )
     threshold = zero_tol * _row_bound(H)
     if lam.size and lam[0] < -threshold:
-        raise RuntimeError(f"the Hessian has a negative eigenvalue {lam[0]:.3e}: the packing "
-                           "is not at an energy minimum (minimise it first)")
+        raise RuntimeError(
+            f"the Hessian has a negative eigenvalue {lam[0]:.3e}: the packing "
+            "is not at an energy minimum (minimise it first)"
+        )
     nonzero = np.abs(lam) > threshold
     extra = int(np.count_nonzero(~nonzero))
     lam, U = lam[nonzero], U[:, nonzero]

@@ -98,15 +98,29 @@ def fcc_reference(phi: float, cells: int = 16, k: float = 1.0, diameter: float =
     ok = eig[:, -1] > 1e-9 * k
     best = int(np.argmin(np.where(ok, lam, np.inf)))
     return FccReference(
-        phi=phi, cells=cells, diameter=d, k=k, a=float(a), overlap=float(h), force=float(force),
-        pressure=float(2.0 * np.sqrt(2.0) * force / a**2), epsilon=float(6.0 * k * h**2),
-        omega_min=float(np.sqrt(lam[best])), q_min=tuple(float(c) for c in q[best]),
+        phi=phi,
+        cells=cells,
+        diameter=d,
+        k=k,
+        a=float(a),
+        overlap=float(h),
+        force=float(force),
+        pressure=float(2.0 * np.sqrt(2.0) * force / a**2),
+        epsilon=float(6.0 * k * h**2),
+        omega_min=float(np.sqrt(lam[best])),
+        q_min=tuple(float(c) for c in q[best]),
     )
 
 
 def relative_to_fcc(
-    omega_min=None, pressure=None, epsilon=None, *, phi: float, cells: int = 16,
-    k: float = 1.0, diameter: float = 1.0,
+    omega_min=None,
+    pressure=None,
+    epsilon=None,
+    *,
+    phi: float,
+    cells: int = 16,
+    k: float = 1.0,
+    diameter: float = 1.0,
 ) -> dict:
     """Delta X = (X - X_fcc) / X_fcc for each quantity given (scalars or arrays).
 
@@ -122,9 +136,11 @@ def relative_to_fcc(
     """
     ref = fcc_reference(phi, cells, k, diameter)
     out = {}
-    for key, value, ref_value in (("omega", omega_min, ref.omega_min),
-                                  ("p", pressure, ref.pressure),
-                                  ("epsilon", epsilon, ref.epsilon)):
+    for key, value, ref_value in (
+        ("omega", omega_min, ref.omega_min),
+        ("p", pressure, ref.pressure),
+        ("epsilon", epsilon, ref.epsilon),
+    ):
         if value is not None:
             out[key] = (np.asarray(value, dtype=float) - ref_value) / ref_value
     return out

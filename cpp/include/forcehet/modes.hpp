@@ -49,8 +49,10 @@ struct ModesResult {
   int ncv = 0;
   long iterations = 0;
   long operations = 0;           ///< solves with the factorisation
-  double factor_seconds = 0.0;
-  double solve_seconds = 0.0;
+  double factor_seconds = 0.0;      ///< wall clock
+  double solve_seconds = 0.0;       ///< wall clock, Lanczos with its solves
+  double factor_cpu_seconds = 0.0;  ///< processor time (std::clock)
+  double solve_cpu_seconds = 0.0;
   long factor_nonzeros = 0;      ///< nonzeros of the factor L (memory of the factorisation)
   std::string factorization;
 };
