@@ -41,9 +41,8 @@ def measure(cells: int, k: int, solver: str) -> dict:
     import scipy.sparse.linalg as sla
 
     sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-    from _c6 import c6_packing
-
     import forcehet as fh
+    from _c6 import c6_packing
     from forcehet import _core
     from forcehet.modes import hessian
 

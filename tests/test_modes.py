@@ -207,3 +207,17 @@ def test_fcc_16_cells_sparse_lowest_mode_is_the_reference():
     p = fh.fcc(16)
     m = modes(p, k=4, solver="sparse")
     assert m.lowest_frequency == pytest.approx(relative.fcc_reference(PHI).omega_min, rel=1e-8)
+
+
+def test_relative_quantities_of_the_crystal_are_zero():
+    # fcc(4) against the reference crystal of the same box: every Delta vanishes.
+    q = relative.relative_quantities(fh.fcc(4), cells=4, solver="dense")
+    assert q["delta_z"] == 0.0 and q["rattler_fraction"] == 0.0
+    for key in ("d_omega", "d_p", "d_epsilon"):
+        assert abs(q[key]) < 1e-8
+    # Against the study's 16-cell box the 4-cell crystal's lowest mode is higher (about 4x:
+    # the acoustic branch at a 4x larger wave vector, less dispersion).
+    q16 = relative.relative_quantities(fh.fcc(4), solver="dense")
+    ratio = relative.fcc_reference(PHI, cells=4).omega_min / relative.fcc_reference(PHI).omega_min
+    assert q16["d_omega"] == pytest.approx(ratio - 1.0, rel=1e-10)
+    assert 2.8 < q16["d_omega"] < 3.0

@@ -177,3 +177,41 @@ def power_law_fit(x, y, exponent: float) -> PowerLaw:
         raise ValueError("power_law_fit needs at least one point with x > 0 and y != 0")
     log_a = np.mean(np.log(np.abs(y[ok])) - exponent * np.log(x[ok]))
     return PowerLaw(float(np.exp(log_a)), exponent)
+
+
+def relative_quantities(
+    p, *, cells: int = 16, potential: str = "harmonic", k: float = 1.0, **modes_options
+) -> dict:
+    """One point of Figure 10 for packing p (at an energy minimum).
+
+    Args:
+        p: the packing; its phi selects the reference crystal.
+        cells: the reference crystal's box (fcc_reference).
+        potential, k: the pair potential; the fcc reference is harmonic, so Delta values are
+            meaningful for potential="harmonic" only.
+        modes_options: passed to forcehet.modes (for example solver=...).
+
+    Returns:
+        dict with delta_z (12 - z over non-rattlers), rattler_fraction, omega_min, pressure,
+        epsilon (E / N over all N particles), and d_omega, d_p, d_epsilon relative to fcc.
+    """
+    from .contacts import contacts
+    from .forces import energy, pressure
+    from .modes import modes
+
+    c = contacts(p, potential=potential, k=k)
+    m = modes(
+        p, k=modes_options.pop("n_modes", 4), potential=potential, stiffness=k, **modes_options
+    )
+    values = {
+        "delta_z": 12.0 - c.z_mean,
+        "rattler_fraction": c.rattler_fraction,
+        "omega_min": m.lowest_frequency,
+        "pressure": pressure(p, potential=potential, k=k),
+        "epsilon": energy(p, potential=potential, k=k) / p.n,
+    }
+    rel = relative_to_fcc(
+        values["omega_min"], values["pressure"], values["epsilon"], phi=p.phi, cells=cells, k=k
+    )
+    values.update({f"d_{key}": float(v) for key, v in rel.items()})
+    return values
