@@ -104,6 +104,7 @@ def measure(cells: int, k: int, solver: str) -> dict:
     out["omega_min"] = float(np.sqrt(lam[0]))
     out["load_average"] = os.getloadavg()
     out["forcehet_have_cholmod"] = bool(fh._core.have_cholmod)
+    out["blas_loaded"] = _core.blas_vendor()
     return out
 
 

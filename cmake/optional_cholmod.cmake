@@ -10,6 +10,16 @@ if(FORCEHET_CHOLMOD)
     target_include_directories(forcehet_core PUBLIC ${CHOLMOD_INCLUDE_DIR})
     target_link_libraries(forcehet_core PUBLIC ${CHOLMOD_LIBRARY})
     target_compile_definitions(forcehet_core PUBLIC FORCEHET_HAVE_CHOLMOD=1)
+    # CHOLMOD's supernodal factorisation runs on BLAS: with Debian's reference BLAS it is
+    # several times slower than with OpenBLAS (docs/performance.md, Vibrational modes).
+    find_library(FORCEHET_SYSTEM_BLAS NAMES libblas.so.3 blas)
+    if(FORCEHET_SYSTEM_BLAS)
+      get_filename_component(FORCEHET_BLAS_REAL ${FORCEHET_SYSTEM_BLAS} REALPATH)
+      if(FORCEHET_BLAS_REAL MATCHES "/blas/")
+        message(STATUS "forcehet: the system BLAS is the reference BLAS (${FORCEHET_BLAS_REAL}); "
+                       "apt-get install libopenblas0-serial makes CHOLMOD several times faster")
+      endif()
+    endif()
   else()
     message(STATUS "forcehet: CHOLMOD not found (apt-get install libsuitesparse-dev); "
                    "sparse factorisations use Eigen's SimplicialLDLT")

@@ -144,6 +144,7 @@ void bind_modes(py::module_& m) {
         "Lowest nev eigenpairs of a symmetric CSR matrix by shift-invert Lanczos (Spectra) "
         "with the 3 translations deflated: eigenvalues (ascending), participation, residual, "
         "eigenvectors (dim, nev) when asked, timings and factor size.");
+  m.def("blas_vendor", &blas_vendor, "The BLAS under CHOLMOD: 'openblas', 'other ...', 'none'.");
 }
 
 }  // namespace forcehet::bind

@@ -10,6 +10,9 @@
 #include <Eigen/CholmodSupport>
 #endif
 #include <stdexcept>
+#if defined(__unix__)
+#include <dlfcn.h>
+#endif
 
 namespace forcehet {
 
@@ -18,6 +21,20 @@ bool have_cholmod() {
   return true;
 #else
   return false;
+#endif
+}
+
+std::string blas_vendor() {
+#if defined(FORCEHET_HAVE_CHOLMOD) && defined(__unix__)
+  // CHOLMOD is loaded, so its libblas.so.3 is: ask it (without loading anything new) whether
+  // it is OpenBLAS, which exports openblas_get_config.
+  void* h = dlopen("libblas.so.3", RTLD_LAZY | RTLD_NOLOAD);
+  if (!h) return "unknown";
+  const bool openblas = dlsym(h, "openblas_get_config") != nullptr;
+  dlclose(h);
+  return openblas ? "openblas" : "other (reference BLAS?)";
+#else
+  return "none";
 #endif
 }
 

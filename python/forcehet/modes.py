@@ -308,6 +308,7 @@ def modes(
         )
         lam, U = r["eigenvalues"], r["eigenvectors"]
         fact = r["factorization"]
+        info["blas"] = _core.blas_vendor() if fact.startswith("cholmod") else "none"
         info.update(
             {
                 key: r[key]

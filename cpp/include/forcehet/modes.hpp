@@ -28,6 +28,10 @@ enum class Ordering { amd, metis };
 /// True when the core was built with CHOLMOD (FORCEHET_HAVE_CHOLMOD).
 bool have_cholmod();
 
+/// The BLAS that CHOLMOD's supernodal factorisation runs on: "openblas", "other (reference
+/// BLAS?)", "unknown" or "none" (no CHOLMOD). Its speed decides CHOLMOD's (performance.md).
+std::string blas_vendor();
+
 struct ModesOptions {
   int nev = 20;          ///< number of modes wanted, 1 <= nev <= dim - 4
   int ncv = 0;           ///< Lanczos basis size; 0: max(2 nev + 1, nev + 20), capped at dim - 3
