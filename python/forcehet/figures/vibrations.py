@@ -57,7 +57,7 @@ def fig9(data, out, bins: int = 24):
                label="fcc")
     a.set_xlabel(r"$\omega$ ($\sqrt{k/m}$)")
     a.set_ylabel(r"$D(\omega)$ (per mode)")
-    a.set_title("Protocol (i): low-frequency density of states")
+    a.set_title(r"Protocol (i): low-$\omega$ $D(\omega)$")
     a.legend(ncol=2)
     return save(fig, out, "fig09_dos")
 
@@ -118,7 +118,7 @@ def fig10(data, out):
             fits[f"{key}_best_exponent"] = best
     a.set_xlabel(r"$\delta z$")
     a.set_ylabel(r"$|\Delta X|$ relative to fcc")
-    a.set_title("Relative to the fcc crystal at phi = 0.742")
+    a.set_title(r"Relative to fcc at $\phi = 0.742$")
     a.legend()
     paths = save(fig, out, "fig10_relative")
     return paths, fits
