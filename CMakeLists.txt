@@ -45,8 +45,11 @@ if(FORCEHET_NATIVE)
   target_compile_options(forcehet_core PUBLIC -march=native)
 endif()
 if(FORCEHET_SANITIZE)
-  target_compile_options(forcehet_core PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer)
-  target_link_options(forcehet_core PUBLIC -fsanitize=address,undefined)
+  # -fno-sanitize-recover: an undefined-behaviour finding aborts the test (it would otherwise
+  # only print, and CTest would still pass).
+  target_compile_options(forcehet_core PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer
+                                              -fno-sanitize-recover=all)
+  target_link_options(forcehet_core PUBLIC -fsanitize=address,undefined -fno-sanitize-recover=all)
 endif()
 
 include(cmake/optional_cholmod.cmake)

@@ -177,3 +177,21 @@ def test_parameter_overrides():
         forcehet.minimize(p, "fire", fire={"dt_min": 1.0, "dt_start": 0.1})
     with pytest.raises(ValueError, match="cg"):
         forcehet.minimize(p, "cg", cg={"line_tol": 2.0})
+
+
+@pytest.mark.parametrize("method", ["fire", "cg"])
+@pytest.mark.parametrize("cells", [1, 2])
+def test_perturbed_small_crystal_relaxes_back(method, cells):
+    """fcc with 1 or 2 cells (a box shorter than, or about, twice the reach: pairs through
+    several images) displaced at random relaxes back to the crystal's energy and pressure."""
+    p = forcehet.fcc(cells, phi=PHI)
+    a = (forcehet.PHI_FCC / PHI) ** (1.0 / 3.0)
+    rng = np.random.default_rng(100 + cells)
+    moved = p.with_positions(p.positions + rng.normal(0.0, 2e-4, p.positions.shape))
+    assert forcehet.energy(moved) > forcehet.energy(p) * (1 + 1e-6)
+    res = forcehet.minimize(moved, method, ftol=1e-12)
+    assert res.converged
+    np.testing.assert_allclose(res.energy / p.n, 6 * (1 - a) ** 2, rtol=1e-9)
+    np.testing.assert_allclose(res.pressure, 2 * np.sqrt(2) * 2 * (1 - a) / a**2, rtol=1e-9)
+    assert res.contacts == 6 * p.n
+    np.testing.assert_allclose(res.energy, forcehet.energy(res.packing), rtol=1e-12)

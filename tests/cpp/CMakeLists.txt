@@ -9,3 +9,8 @@ target_link_libraries(forcehet_cpp_tests PRIVATE forcehet_core Catch2::Catch2)
 target_compile_options(forcehet_cpp_tests PRIVATE ${FORCEHET_WARNINGS})
 include(Catch)
 catch_discover_tests(forcehet_cpp_tests)
+if(FORCEHET_SANITIZE)
+  # GCC 12 reports a false -Wmaybe-uninitialized inside libstdc++'s std::function when the
+  # Catch2 runner (main.cpp, no code of ours) is compiled with -O3 and the sanitisers.
+  set_source_files_properties(main.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+endif()
