@@ -34,6 +34,10 @@ py::dict evaluate(const DoubleArray& positions, const DoubleArray& radii, const 
                          static_cast<int>(x.rows()));
     });
   }
+  for (py::ssize_t q = 0; q < forces.size(); ++q)
+    if (!std::isfinite(forces.data()[q]))
+      throw InvalidArgument("positions: two particles sit at the same centre (particle " +
+                            std::to_string(q / 3) + "); their contact normal is undefined");
   py::dict out;
   out["energy"] = ev.energy;
   out["forces"] = forces;

@@ -67,6 +67,7 @@ void NeighborList::build(ConstPositionsRef x, ConstVectorRef radii, const Box& b
       span = box.length[a];
       for (int p = 0; p < n; ++p) {
         const double w = std::floor(x(p, a) / span);
+        require(std::abs(w) < 1e9, "positions: a particle lies more than 1e9 box lengths away");
         wraps_(p, a) = static_cast<int>(w);
         wrapped_(p, a) = x(p, a) - span * w;
       }
@@ -90,6 +91,11 @@ void NeighborList::build(ConstPositionsRef x, ConstVectorRef radii, const Box& b
     width[a] = span / nc[a];
   }
   for (int a = 0; a < 3; ++a) m[a] = static_cast<int>(std::ceil(reach / width[a] - 1e-12));
+  // A box far smaller than a diameter would need (2m+1)^3 images per particle: refuse rather
+  // than run for hours.
+  require(static_cast<double>(2 * m[0] + 1) * (2 * m[1] + 1) * (2 * m[2] + 1) <= 1e5,
+          "box: too small for the particles (each would interact with more than 1e5 images); "
+          "need box lengths of at least about a twentieth of the largest diameter");
 
   // Counting sort of particles into cells.
   const int ncell = nc[0] * nc[1] * nc[2];

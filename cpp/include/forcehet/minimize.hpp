@@ -111,6 +111,13 @@ inline void check_finite(const Evaluation& ev, double e_limit, long step) {
                          ") at step " + std::to_string(step));
 }
 
+/// Forces turn NaN when two centres coincide (the normal n_ij is undefined there).
+inline void check_forces(double fmax, long step) {
+  if (!std::isfinite(fmax))
+    throw NumericalError("minimiser: forces are not finite at step " + std::to_string(step) +
+                         " (two particles at the same centre?)");
+}
+
 inline double energy_limit(double e0, int n) { return 1e6 * std::max(e0, 1e-12 * n) + 1e-300; }
 
 template <class FF>
@@ -149,6 +156,7 @@ MinimizeResult minimize_fire(FF& ff, PositionsRef x, const StopCriteria& stop,
   const double e_limit = detail::energy_limit(ev.energy, n);
   detail::check_finite(ev, e_limit, 0);
   double fmax = max_force(f);
+  detail::check_forces(fmax, 0);
   double dt = fp.dt_start, alpha = fp.alpha_start;
   long n_positive = 0, n_negative = 0, step = 0;
   r.stopped_by = "max_steps";
@@ -186,6 +194,7 @@ MinimizeResult minimize_fire(FF& ff, PositionsRef x, const StopCriteria& stop,
     ev = ff.compute(x, f);
     detail::check_finite(ev, e_limit, step);
     fmax = max_force(f);
+    detail::check_forces(fmax, step);
     if (stop.forces_converged(fmax, ev.mean_contact_force())) {
       r.converged = true;
       r.stopped_by = "force";
@@ -213,6 +222,7 @@ MinimizeResult minimize_cg(FF& ff, PositionsRef x, const StopCriteria& stop,
   const double e_limit = detail::energy_limit(ev.energy, n);
   detail::check_finite(ev, e_limit, 0);
   double fmax = max_force(f);
+  detail::check_forces(fmax, 0);
   d = f;
   double alpha_guess = 0.05;  // units 1/k: a step x += alpha F of about one inverse stiffness
   long step = 0;
@@ -262,6 +272,7 @@ MinimizeResult minimize_cg(FF& ff, PositionsRef x, const StopCriteria& stop,
     f_old = f;
     f = ftrial;
     fmax = max_force(f);
+    detail::check_forces(fmax, step);
     if (stop.forces_converged(fmax, ev.mean_contact_force())) {
       r.converged = true;
       r.stopped_by = "force";
