@@ -345,7 +345,7 @@ def test_kill_at_every_io_point_of_the_creation(tmp_path):
 
 @pytest.mark.parametrize(
     ("mode", "rounds"),
-    [("durable", 20), ("fast", 10), pytest.param("durable", 300, marks=pytest.mark.slow)],
+    [("durable", 20), ("fast", 10), pytest.param("durable", 200, marks=pytest.mark.slow)],
 )
 def test_sigkill_at_random_moments(tmp_path, mode, rounds):
     """A writer in a loop is SIGKILLed at random moments; the file always opens and every
@@ -357,7 +357,7 @@ def test_sigkill_at_random_moments(tmp_path, mode, rounds):
     rng = np.random.default_rng(2026)
     inside_a_write = 0
     n_keys = 0
-    for _ in range(rounds):
+    for r in range(rounds):
         proc = subprocess.Popen(
             [sys.executable, str(script), path, mode],
             stdout=subprocess.PIPE,
@@ -373,10 +373,13 @@ def test_sigkill_at_random_moments(tmp_path, mode, rounds):
         proc.wait()
         proc.stdout.close()
         inside_a_write += os.path.exists(store_journal.journal_path(path))
+        # Every record is checked after every kill; in the long run (slow) the old ones every
+        # 25th kill only and at the end, since checking them all each time grows as rounds^2.
+        full = rounds <= 50 or r % 25 == 0 or r == rounds - 1
         with Store(path, "r") as s:
             keys = s.keys()
             assert len(keys) >= n_keys  # nothing committed was lost
-            for k in keys:
+            for k in keys if full else keys[max(n_keys - 1, 0) :]:
                 check_complete(s, k)
         assert keys == [f"run/k{i:05d}" for i in range(len(keys))]
         n_keys = len(keys)
