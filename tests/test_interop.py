@@ -162,6 +162,11 @@ def test_lammps_data_round_trip_bitwise(tmp_path, jammed, with_contacts):
         assert cc is None
 
 
+def test_lammps_data_refuses_self_image_contacts(tmp_path):
+    with pytest.raises(ValueError, match="own periodic image"):
+        write_lammps_data(tmp_path / "x.data", fh.fcc(1), ([0, 1], [0, 2], [1.0, 1.0]))
+
+
 def test_lammps_data_is_read_by_mdanalysis(tmp_path, jammed):
     """An independent parser (MDAnalysis's DATAParser) reads the file we write."""
     import MDAnalysis as mda

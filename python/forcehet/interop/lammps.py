@@ -40,8 +40,16 @@ def write_lammps_data(path, packing: Packing, contacts=None) -> None:
         path: the file (overwritten).
         packing: the forcehet.Packing.
         contacts: a forcehet.Contacts, a dict with i, j, force, a tuple, or None.
+
+    Raises:
+        ValueError: a contact of a particle with its own image (no LAMMPS bond can hold it).
     """
     c = contact_arrays(contacts, packing.n)
+    if c is not None and np.any(c["i"] == c["j"]):
+        raise ValueError(
+            "contacts: a particle touches its own periodic image (a box smaller than a "
+            "diameter); a LAMMPS bond needs two atoms"
+        )
     n = packing.n
     d = packing.diameters
     types = _types_by_radius(packing.radii)
