@@ -140,11 +140,12 @@ def _cmd_show(args) -> int:
     if not Path(args.store).is_file():
         raise UsageError(f"store {args.store}: no such file")
     with Store(args.store, mode="r") as store:
-        keys = list(store.keys())
-        print(f"{args.store}: {len(keys)} configurations")
-        for key in keys:
-            meta = store.metadata_of(key)
-            print(f"  {key}  kind={meta.get('kind')}  seed={meta.get('seed')}")
+        listing = store.listing()
+    print(f"{args.store}: {len(listing)} configurations")
+    for key, item in listing.items():
+        meta = item["metadata"]
+        print(f"  {key}  kind={meta.get('kind')}  seed={meta.get('seed')}  N={item['n']}  "
+              f"contacts={item['n_contacts']}")
     return 0
 
 
