@@ -56,6 +56,13 @@ def test_fcc_dense_spectrum_is_the_nearest_neighbour_dispersion(cells):
     np.testing.assert_allclose(m.eigenvalues, branches[3:], rtol=1e-10, atol=1e-12)
 
 
+def test_fcc_frequencies_equal_the_dense_spectrum():
+    w = relative.fcc_frequencies(PHI, cells=3)
+    m = modes(fh.fcc(3), k=None)
+    np.testing.assert_allclose(w, m.frequencies, rtol=1e-10)
+    assert relative.fcc_frequencies(PHI, cells=16).size == 3 * 16384 - 3
+
+
 def test_fcc_lowest_modes_at_the_smallest_wave_vectors():
     # 4 cells: the lowest branch at the box's smallest wave vectors, and the tension term
     # lowers it (V'/a < 0): without it the frequencies would be higher.

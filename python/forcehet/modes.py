@@ -18,6 +18,12 @@ counted in ``Modes.n_zero_modes_excluded`` (3 for a rigid packing with rattlers 
 that fewer than k frequencies may come back; ``remove_rattlers=True`` (default) is the
 supported case. A Hessian with an eigenvalue below -zero_tol * ||H|| (not at an energy
 minimum) raises RuntimeError.
+
+Degenerate modes. Single-vector Lanczos can return a highly degenerate eigenvalue (the
+crystal's, 12- or 24-fold) fewer times than its multiplicity, or late: on fcc(3) the sparse
+solver found 6 of the 12 lowest copies, on fcc(6) all 24. For the crystal use the dense solver
+or the exact ``forcehet.relative.fcc_frequencies``; disordered packings have no such
+degeneracy (tests/test_modes.py compares sparse and dense there).
 """
 
 from __future__ import annotations

@@ -112,6 +112,24 @@ def fcc_reference(phi: float, cells: int = 16, k: float = 1.0, diameter: float =
     )
 
 
+def fcc_frequencies(phi: float, cells: int = 16, k: float = 1.0, diameter: float = 1.0):
+    """Every nonzero vibrational frequency of the nearest-neighbour fcc crystal of
+    cells^3 cubic cells in its periodic box, exactly, ascending: 3 N - 3 values (N = 4 cells^3).
+
+    The box allows q = 2 pi m / L; m over {0, ..., 2 cells - 1}^3 meets each of the N distinct
+    wave vectors (modulo the reciprocal bcc lattice) exactly twice, so the sorted eigenvalues
+    of D(q) over that cube, taken every second, are the spectrum. Use it for D(omega) of the
+    crystal (Figure 9): Lanczos may miss copies of the crystal's highly degenerate modes.
+    """
+    ref = fcc_reference(phi, cells, k, diameter)
+    n2 = 2 * ref.cells
+    m = np.stack(np.meshgrid(*(np.arange(n2),) * 3, indexing="ij"), -1).reshape(-1, 3)
+    q = 2.0 * np.pi * m / (ref.cells * ref.a * np.sqrt(2.0))
+    lam = np.sort(np.linalg.eigvalsh(fcc_dynamical_matrix(q, ref.a, ref.k, ref.diameter)).ravel())
+    lam = lam[::2][3:]  # drop the 3 translations (q = 0)
+    return np.sqrt(np.maximum(lam, 0.0))
+
+
 def relative_to_fcc(
     omega_min=None,
     pressure=None,
