@@ -12,17 +12,18 @@ import time
 import numpy as np
 
 from .contacts import contacts as find_contacts
+from .labels import LABELS
 from .plan import Job
 
 
-def _measure(packing, params: dict) -> tuple:
+def _measure(packing, params: dict, skip_modes: bool = False) -> tuple:
     """Contacts and observables of one configuration (and its low modes when asked)."""
     from .analysis import observe
 
     c = find_contacts(packing)
     obs = observe(packing, c)
     k = int(params.get("modes_k", 0))
-    if k > 0:
+    if k > 0 and not skip_modes:
         from .modes import modes
 
         m = modes(packing, k=min(k, 3 * (packing.n - c.n_rattlers) - 4))
@@ -43,8 +44,14 @@ def _make(job: Job):
         from .forces import energy, pressure
         from .lattice import fcc
 
+        from .relative import fcc_frequencies
+
         p = fcc(kw["cells"])
-        return p, {"energy": energy(p), "pressure": pressure(p), "converged": True}, {}
+        # The crystal's spectrum is known exactly: Lanczos may miss copies of its highly
+        # degenerate modes, so D(omega) of the reference comes from the dispersion relation.
+        omega = fcc_frequencies(p.phi, kw["cells"])[: max(1, int(job.params.get("modes_k", 0)))]
+        extra = {"omega": omega, "omega_min": float(omega[0])}
+        return p, {"energy": energy(p), "pressure": pressure(p), "converged": True}, extra
     if kind in ("vacancies", "bidisperse", "amorphous"):
         from . import protocols
 
@@ -53,13 +60,29 @@ def _make(job: Job):
     if kind in ("sediment", "sediment_amorphous"):
         from . import sediment
 
-        r = getattr(sediment, kind)(**kw)
-        return r.packing, r.relaxation_summary(), {**r.params, **r.profile()}
+        if kind == "sediment":
+            label = kw.pop("label", None)
+            if label is not None:
+                kw["fraction"] = LABELS[label]
+            r = sediment.sediment(**kw)
+        else:
+            cells = kw.pop("cells")
+            # the same lateral box as the crystal of protocol (iii) and as many spheres
+            kw.setdefault("n", 4 * int(np.prod(cells)))
+            kw.setdefault("width", cells[0] * np.sqrt(2.0))
+            r = sediment.sediment_amorphous(**kw)
+        extra = {**r.params, "jammed": bool(r.jammed), "phi_bulk": float(r.phi),
+                 "window": np.asarray(r.window, float), "base_z": float(r.base_z),
+                 "surface_z": float(r.surface_z), "profile_z": np.asarray(r.profile_z),
+                 "profile_phi": np.asarray(r.profile_phi), "base_force": float(r.base_force)}
+        return r.packing, r.minimization.summary(), extra
     if kind in ("glass", "melted_crystal"):
         from . import glass
 
         r = getattr(glass, kind)(**kw)
-        return r.packing, r.relaxation_summary(), dict(r.params)
+        extra = {**r.params, "jammed": bool(r.jammed), "order_final": float(r.order_final),
+                 "order_hot": float(r.order_hot)}
+        return r.packing, r.minimization.summary(), extra
     raise ValueError(f"unknown job kind {kind!r}")
 
 
@@ -67,7 +90,7 @@ def run_job(job: Job) -> dict:
     """Make, measure and package one job (runs in a worker)."""
     t0 = time.perf_counter()
     packing, relaxation, extra = _make(job)
-    c, obs = _measure(packing, job.params)
+    c, obs = _measure(packing, job.params, skip_modes="omega" in extra)
     obs.update({k: v for k, v in extra.items() if isinstance(v, (int, float, np.ndarray))})
     metadata = {"key": job.key, "kind": job.kind, "params": dict(job.params),
                 "seed": job.params.get("seed"), "wall_time": time.perf_counter() - t0,
