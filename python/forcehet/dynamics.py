@@ -28,10 +28,12 @@ from .minimize import DEFAULT_FTOL, DEFAULT_SKIN, MinimizeResult, make_result
 from .packing import Packing
 from .potential import check_potential
 
-#: Viscous damping of the quench (1 / time). Measured on C2 at N = 256 and 2,048 (dt = 0.1,
-#: ftol = 1e-10): gamma = 0.5, 1, 2, 4 took 900, 450, 220-1140, 600-2400 steps; 1 is the
-#: robust choice (docs/performance.md, Dynamics).
-DEFAULT_DAMPING = 1.0
+#: Viscous damping of the quench (1 / time). Weakly disordered packings relax fastest with
+#: strong damping, amorphous ones with weak damping (slow modes underdamped). Measured at
+#: N = 2,048, dt = 0.1, ftol = 1e-10, steps to static for gamma = 0.1, 0.3, 1:
+#: C2: 4523, 1508, 452; C11 (0.24): 12198, 31210, 59346. 0.3 bounds the loss on both sides
+#: (docs/performance.md, Dynamics).
+DEFAULT_DAMPING = 0.3
 
 
 def stability_limit(potential: str = "harmonic", k: float = 1.0) -> float:
@@ -227,6 +229,7 @@ def quench(
     gravity: float = 0.0,
     base_z: float | None = None,
     progress_every: int = 1000,
+    **unknown,
 ) -> MinimizeResult:
     """Quenched (viscously damped) MD to T = 0, until the static criterion holds.
 
@@ -245,6 +248,8 @@ def quench(
         "steps" or "interrupted", with a ConvergenceWarning); extra holds damping, dt,
         kinetic energy, gravity and base_z.
     """
+    if unknown:
+        raise ValueError(f"unknown options for method 'md': {sorted(unknown)}")
     potential, k = check_potential(potential, k)
     damping = real_number(damping, "damping", low=0.0, low_open=True)
     par = _md_params(dt=dt, damping=damping, temperature=0.0, seed=0, max_steps=max_steps,
