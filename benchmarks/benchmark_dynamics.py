@@ -32,7 +32,7 @@ def c2_start(cells: int, seed: int = 0) -> fh.Packing:
     p = fh.fcc(cells)
     keep = np.ones(p.n, dtype=bool)
     rng = np.random.default_rng(seed)
-    keep[rng.choice(p.n, size=int(round(0.012 * p.n)), replace=False)] = False
+    keep[rng.choice(p.n, size=round(0.012 * p.n), replace=False)] = False
     return p.subset(keep).with_phi(0.742)
 
 
@@ -41,8 +41,9 @@ def bench_step(cells: int, steps: int) -> dict:
     p = fh.fcc(cells)
     v = maxwell_boltzmann(p.n, 1e-8, seed=1)  # the crystal stays a crystal: few list builds
     out = {"n": p.n, "steps": steps}
-    force = _core.time_force_calls(p.positions, p.radii, p.box, p.periodic, "harmonic", 1.0,
-                                   0.1, steps)
+    force = _core.time_force_calls(
+        p.positions, p.radii, p.box, p.periodic, "harmonic", 1.0, 0.1, steps
+    )
     out["force_call"] = force
     nve = run_md(p, steps, velocities=v)
     out["md_nve"] = nve.wall_time / steps
@@ -66,11 +67,21 @@ def bench_sediment(cells, fraction: float, seed: int) -> dict:
     r = sediment(tuple(cells), fraction, seed=seed)
     total = time.perf_counter() - t0
     m = r.minimization
-    return {"cells": list(cells), "n": r.packing.n, "fraction": fraction, "seed": seed,
-            "core_wall_time": m.wall_time, "total_wall_time": total, "steps": m.steps,
-            "stopped_by": m.stopped_by, "phi_window": r.phi, "window": list(r.window),
-            "z_mean": r.contacts.z_mean, "rattler_fraction": r.contacts.rattler_fraction,
-            "base_force_over_weight": r.base_force / (r.packing.n * r.params["gravity"])}
+    return {
+        "cells": list(cells),
+        "n": r.packing.n,
+        "fraction": fraction,
+        "seed": seed,
+        "core_wall_time": m.wall_time,
+        "total_wall_time": total,
+        "steps": m.steps,
+        "stopped_by": m.stopped_by,
+        "phi_window": r.phi,
+        "window": list(r.window),
+        "z_mean": r.contacts.z_mean,
+        "rattler_fraction": r.contacts.rattler_fraction,
+        "base_force_over_weight": r.base_force / (r.packing.n * r.params["gravity"]),
+    }
 
 
 def bench_quench(cells: int, seed: int, fire: bool) -> dict:
@@ -78,13 +89,23 @@ def bench_quench(cells: int, seed: int, fire: bool) -> dict:
     out = {"cells": cells, "n": p.n, "seed": seed}
     t0 = time.perf_counter()
     r = fh.minimize(p, method="md")
-    out.update(md_core_wall_time=r.wall_time, md_total_wall_time=time.perf_counter() - t0,
-               md_steps=r.steps, md_stopped_by=r.stopped_by, md_energy=r.energy,
-               md_contacts=r.contacts, md_max_force=r.max_force)
+    out.update(
+        md_core_wall_time=r.wall_time,
+        md_total_wall_time=time.perf_counter() - t0,
+        md_steps=r.steps,
+        md_stopped_by=r.stopped_by,
+        md_energy=r.energy,
+        md_contacts=r.contacts,
+        md_max_force=r.max_force,
+    )
     if fire:
         f = fh.minimize(p)
-        out.update(fire_core_wall_time=f.wall_time, fire_steps=f.steps, fire_energy=f.energy,
-                   fire_contacts=f.contacts)
+        out.update(
+            fire_core_wall_time=f.wall_time,
+            fire_steps=f.steps,
+            fire_energy=f.energy,
+            fire_contacts=f.contacts,
+        )
     return out
 
 
@@ -105,8 +126,11 @@ def main() -> None:
         res = bench_sediment(a.cells_sediment, a.fraction, a.seed)
     else:
         res = bench_quench(a.cells_quench, a.seed, not a.no_fire)
-    res["machine"] = {"cpus": os.cpu_count(), "platform": platform.platform(),
-                      "load_average": os.getloadavg()}
+    res["machine"] = {
+        "cpus": os.cpu_count(),
+        "platform": platform.platform(),
+        "load_average": os.getloadavg(),
+    }
     OUT.mkdir(exist_ok=True)
     path = OUT / f"benchmark_dynamics_{a.part}.json"
     path.write_text(json.dumps(res, indent=2, default=float))

@@ -21,15 +21,20 @@ def c2_start(cells: int, seed: int = 0) -> fh.Packing:
     """C2: fcc(cells), round(0.012 N) removed with default_rng(seed), back to phi = 0.742."""
     p = fh.fcc(cells)
     keep = np.ones(p.n, dtype=bool)
-    keep[np.random.default_rng(seed).choice(p.n, size=int(round(0.012 * p.n)), replace=False)] = False
+    keep[np.random.default_rng(seed).choice(p.n, size=round(0.012 * p.n), replace=False)] = False
     return p.subset(keep).with_phi(0.742)
 
 
 def total_energy_drift(p, dt, time, temperature=1e-6):
     """max_t |H(t) - H(0)| / H(0) of an NVE run of the given length."""
-    steps = int(round(time / dt))
-    run = run_md(p, steps, dt=dt, velocities=maxwell_boltzmann(p.n, temperature, 3),
-                 record_every=max(1, steps // 2000))
+    steps = round(time / dt)
+    run = run_md(
+        p,
+        steps,
+        dt=dt,
+        velocities=maxwell_boltzmann(p.n, temperature, 3),
+        record_every=max(1, steps // 2000),
+    )
     h = run.trace["energy"] + run.trace["kinetic"]
     return np.max(np.abs(h - h[0])) / h[0], run
 
@@ -47,7 +52,7 @@ def test_nve_energy_drift_and_dt_squared():
     p = c2_start(3)
     drift_1, run = total_energy_drift(p, 0.1, 1000.0)  # 10^4 steps
     assert run.steps == 10_000
-    assert drift_1 < 2e-3  # stated bound at the default dt
+    assert drift_1 < 5e-4  # stated bound at the default dt (measured 2.5e-4)
     drift_2, _ = total_energy_drift(p, 0.05, 1000.0)
     drift_4, _ = total_energy_drift(p, 0.025, 1000.0)
     # velocity Verlet: the energy error is O(dt^2)
@@ -122,8 +127,7 @@ def test_quench_not_static_warns():
 def test_langevin_temperature_and_seed():
     p = fh.fcc(3)
     temperature = 1e-4
-    run = run_md(p, 40_000, dt=0.05, damping=1.0, temperature=temperature, seed=11,
-                 record_every=10)
+    run = run_md(p, 40_000, dt=0.05, damping=1.0, temperature=temperature, seed=11, record_every=10)
     kin = run.trace["kinetic"][400:]  # after 20 time units (relaxation time 1 / gamma = 1)
     t_kin = 2.0 * kin.mean() / (3 * p.n)
     # 3600 samples, correlation time ~ 1/(2 gamma): statistical error ~ 0.5 %
@@ -162,14 +166,22 @@ def test_bad_input_names_the_parameter():
         quench(p, damping=0.0)
     with pytest.raises(ValueError, match="velocities"):
         run_md(p, 10, velocities=np.zeros((3, 3)))
-    with pytest.raises(ValueError, match="md_nonsense|unknown"):
+    with pytest.raises(ValueError, match=r"md_nonsense|unknown"):
         fh.minimize(p, method="md", md_nonsense=1)
     # the core checks too, naming the parameter
     par = _core.MdParams()
     par.dt = 1.0
     with pytest.raises(ValueError, match="dt"):
-        _core.md_run(p.positions, np.zeros_like(p.positions), p.radii, p.box, p.periodic,
-                     "harmonic", 1.0, par)
+        _core.md_run(
+            p.positions,
+            np.zeros_like(p.positions),
+            p.radii,
+            p.box,
+            p.periodic,
+            "harmonic",
+            1.0,
+            par,
+        )
 
 
 def test_progress_and_interrupt():

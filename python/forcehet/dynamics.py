@@ -45,7 +45,7 @@ def stability_limit(potential: str = "harmonic", k: float = 1.0) -> float:
 def default_dt(potential: str = "harmonic", k: float = 1.0) -> float:
     """0.1 sqrt(2 m / kappa): 0.1 sqrt(m / k) for the harmonic potential (about 0.35 of the
     stability limit; omega_max dt <= 0.4 in fcc)."""
-    # stability_limit = 2 / sqrt(24 kappa), so 0.1 sqrt(2 / kappa) = stability_limit * 0.1 sqrt(48) / 2
+    # stability_limit = 2 / sqrt(24 kappa), so 0.1 sqrt(2 / kappa) = 0.05 sqrt(48) * limit
     return stability_limit(potential, k) * 0.05 * np.sqrt(48.0)
 
 
@@ -96,8 +96,22 @@ class MdRun:
     raw: dict = field(default_factory=dict, repr=False)
 
 
-def _md_params(*, dt, damping, temperature, seed, max_steps, stop_when_static, ftol, force_tol,
-               ke_tol, progress_every, record_every, potential, k):
+def _md_params(
+    *,
+    dt,
+    damping,
+    temperature,
+    seed,
+    max_steps,
+    stop_when_static,
+    ftol,
+    force_tol,
+    ke_tol,
+    progress_every,
+    record_every,
+    potential,
+    k,
+):
     """Validated core MdParams; every error names the parameter."""
     limit = stability_limit(potential, k)
     par = _core.MdParams()
@@ -129,14 +143,36 @@ def _check_scene(p: Packing, gravity, base_z):
     return gravity, base_z
 
 
-def md_raw(p: Packing, velocities, par, *, gravity=0.0, base_z=None, skin=DEFAULT_SKIN,
-           potential="harmonic", k=1.0, progress=None) -> dict:
+def md_raw(
+    p: Packing,
+    velocities,
+    par,
+    *,
+    gravity=0.0,
+    base_z=None,
+    skin=DEFAULT_SKIN,
+    potential="harmonic",
+    k=1.0,
+    progress=None,
+) -> dict:
     """The core's result dict of one MD run (for the modules of this package)."""
     v = np.zeros((p.n, 3)) if velocities is None else real_array(velocities, "velocities", (p.n, 3))
     gravity, base_z = _check_scene(p, gravity, base_z)
     skin = real_number(skin, "skin", low=0.0)
-    return _core.md_run(p.positions, v, p.radii, p.box, p.periodic, potential, k, par,
-                        gravity, base_z, skin, progress)
+    return _core.md_run(
+        p.positions,
+        v,
+        p.radii,
+        p.box,
+        p.periodic,
+        potential,
+        k,
+        par,
+        gravity,
+        base_z,
+        skin,
+        progress,
+    )
 
 
 def run_md(
@@ -174,23 +210,56 @@ def run_md(
         progress: callable(dict) every progress_every steps; return False to stop.
     """
     potential, k = check_potential(potential, k)
-    par = _md_params(dt=dt, damping=damping, temperature=temperature, seed=seed,
-                     max_steps=steps, stop_when_static=False, ftol=DEFAULT_FTOL, force_tol=0.0,
-                     ke_tol=None, progress_every=progress_every, record_every=record_every,
-                     potential=potential, k=k)
-    raw = md_raw(p, velocities, par, gravity=gravity, base_z=base_z, skin=skin,
-                 potential=potential, k=k, progress=progress)
-    params = dict(steps=par.max_steps, dt=par.dt, damping=par.damping,
-                  temperature=par.temperature, seed=par.seed, gravity=float(gravity),
-                  base_z=base_z, record_every=par.record_every, skin=skin,
-                  potential=potential, k=k)
+    par = _md_params(
+        dt=dt,
+        damping=damping,
+        temperature=temperature,
+        seed=seed,
+        max_steps=steps,
+        stop_when_static=False,
+        ftol=DEFAULT_FTOL,
+        force_tol=0.0,
+        ke_tol=None,
+        progress_every=progress_every,
+        record_every=record_every,
+        potential=potential,
+        k=k,
+    )
+    raw = md_raw(
+        p,
+        velocities,
+        par,
+        gravity=gravity,
+        base_z=base_z,
+        skin=skin,
+        potential=potential,
+        k=k,
+        progress=progress,
+    )
+    params = dict(
+        steps=par.max_steps,
+        dt=par.dt,
+        damping=par.damping,
+        temperature=par.temperature,
+        seed=par.seed,
+        gravity=float(gravity),
+        base_z=base_z,
+        record_every=par.record_every,
+        skin=skin,
+        potential=potential,
+        k=k,
+    )
     return _md_run_result(p, raw, par, params)
 
 
 def _md_run_result(p: Packing, raw: dict, par, params: dict) -> MdRun:
     step = np.asarray(raw["trace_step"], dtype=np.int64)
-    trace = {"step": step, "time": step * par.dt, "energy": np.asarray(raw["trace_energy"]),
-             "kinetic": np.asarray(raw["trace_kinetic"])}
+    trace = {
+        "step": step,
+        "time": step * par.dt,
+        "energy": np.asarray(raw["trace_energy"]),
+        "kinetic": np.asarray(raw["trace_kinetic"]),
+    }
     kin = float(raw["kinetic"])
     return MdRun(
         packing=p.with_positions(raw["positions"]),
@@ -252,16 +321,52 @@ def quench(
         raise ValueError(f"unknown options for method 'md': {sorted(unknown)}")
     potential, k = check_potential(potential, k)
     damping = real_number(damping, "damping", low=0.0, low_open=True)
-    par = _md_params(dt=dt, damping=damping, temperature=0.0, seed=0, max_steps=max_steps,
-                     stop_when_static=True, ftol=ftol, force_tol=force_tol, ke_tol=ke_tol,
-                     progress_every=progress_every, record_every=0, potential=potential, k=k)
+    par = _md_params(
+        dt=dt,
+        damping=damping,
+        temperature=0.0,
+        seed=0,
+        max_steps=max_steps,
+        stop_when_static=True,
+        ftol=ftol,
+        force_tol=force_tol,
+        ke_tol=ke_tol,
+        progress_every=progress_every,
+        record_every=0,
+        potential=potential,
+        k=k,
+    )
     if par.max_steps < 1:
         raise ValueError("max_steps must be in [1, inf]")
     t0 = time.perf_counter()
-    raw = md_raw(p, velocities, par, gravity=gravity, base_z=base_z, skin=skin,
-                 potential=potential, k=k, progress=progress)
-    extra = {"python_wall_time": time.perf_counter() - t0, "damping": par.damping,
-             "dt": par.dt, "kinetic": float(raw["kinetic"]), "ke_tol": ke_tol,
-             "gravity": float(gravity), "base_z": base_z}
-    return make_result(p, raw, method="md", potential=potential, k=k, ftol=par.ftol,
-                       force_tol=par.force_tol, max_steps=par.max_steps, extra=extra)
+    raw = md_raw(
+        p,
+        velocities,
+        par,
+        gravity=gravity,
+        base_z=base_z,
+        skin=skin,
+        potential=potential,
+        k=k,
+        progress=progress,
+    )
+    extra = {
+        "python_wall_time": time.perf_counter() - t0,
+        "damping": par.damping,
+        "dt": par.dt,
+        "kinetic": float(raw["kinetic"]),
+        "ke_tol": ke_tol,
+        "gravity": float(gravity),
+        "base_z": base_z,
+    }
+    return make_result(
+        p,
+        raw,
+        method="md",
+        potential=potential,
+        k=k,
+        ftol=par.ftol,
+        force_tol=par.force_tol,
+        max_steps=par.max_steps,
+        extra=extra,
+    )

@@ -47,7 +47,7 @@ def fcc_order(p: Packing, cells) -> float:
     q = 2.0 * np.pi * g / cell[None, :]
     amp = np.zeros(len(q))
     for s in range(0, p.n, 8192):  # chunks keep the (n, 7) work array small
-        amp = amp + np.exp(1j * p.positions[s:s + 8192] @ q.T).sum(axis=0)
+        amp = amp + np.exp(1j * p.positions[s : s + 8192] @ q.T).sum(axis=0)
     return float(np.mean(np.abs(amp)) / p.n)
 
 
@@ -124,23 +124,62 @@ def glass(
     """
     n = integer(n, "n", low=2)
     temperature, time, bath_damping, quench_damping, dt, seed, potential, k = _check(
-        temperature, time, bath_damping, quench_damping, dt, seed, potential, k)
+        temperature, time, bath_damping, quench_damping, dt, seed, potential, k
+    )
     start = random_packing(n, phi, seed)
-    steps = int(round(time / dt))
-    hot = run_md(start, steps, dt=dt, damping=bath_damping, temperature=temperature,
-                 seed=seed + 1, velocities=maxwell_boltzmann(n, temperature, seed + 2),
-                 skin=HOT_SKIN, potential=potential, k=k, progress=progress)
-    relaxed = quench(hot.packing, ftol=ftol, max_steps=max_steps, potential=potential, k=k,
-                     damping=quench_damping, dt=dt, velocities=hot.velocities,
-                     progress=progress)
-    params = dict(n=n, phi=float(start.phi), temperature=temperature, seed=seed, time=time,
-                  bath_damping=bath_damping, quench_damping=quench_damping, dt=dt, ftol=ftol,
-                  max_steps=max_steps, potential=potential, k=k, skin_hot=HOT_SKIN)
+    steps = round(time / dt)
+    hot = run_md(
+        start,
+        steps,
+        dt=dt,
+        damping=bath_damping,
+        temperature=temperature,
+        seed=seed + 1,
+        velocities=maxwell_boltzmann(n, temperature, seed + 2),
+        skin=HOT_SKIN,
+        potential=potential,
+        k=k,
+        progress=progress,
+    )
+    relaxed = quench(
+        hot.packing,
+        ftol=ftol,
+        max_steps=max_steps,
+        potential=potential,
+        k=k,
+        damping=quench_damping,
+        dt=dt,
+        velocities=hot.velocities,
+        progress=progress,
+    )
+    params = dict(
+        n=n,
+        phi=float(start.phi),
+        temperature=temperature,
+        seed=seed,
+        time=time,
+        bath_damping=bath_damping,
+        quench_damping=quench_damping,
+        dt=dt,
+        ftol=ftol,
+        max_steps=max_steps,
+        potential=potential,
+        k=k,
+        skin_hot=HOT_SKIN,
+    )
     return HeatQuenchResult(
-        packing=relaxed.packing, minimization=relaxed, protocol="glass", params=params,
-        jammed=bool(relaxed.converged and relaxed.pressure > 0), initial=start,
-        hot=hot.packing, heating_time=hot.steps * dt, heating_steps=hot.steps,
-        heating_wall_time=hot.wall_time, hot_temperature=hot.kinetic_temperature)
+        packing=relaxed.packing,
+        minimization=relaxed,
+        protocol="glass",
+        params=params,
+        jammed=bool(relaxed.converged and relaxed.pressure > 0),
+        initial=start,
+        hot=hot.packing,
+        heating_time=hot.steps * dt,
+        heating_steps=hot.steps,
+        heating_wall_time=hot.wall_time,
+        hot_temperature=hot.kinetic_temperature,
+    )
 
 
 def melted_crystal(
@@ -182,21 +221,33 @@ def melted_crystal(
         the rest: as in ``glass``.
     """
     temperature, time, bath_damping, quench_damping, dt, seed, potential, k = _check(
-        temperature, time, bath_damping, quench_damping, dt, seed, potential, k)
+        temperature, time, bath_damping, quench_damping, dt, seed, potential, k
+    )
     if target_order is not None:
-        target_order = real_number(target_order, "target_order", low=0.0, high=1.0,
-                                   low_open=True, high_open=True)
+        target_order = real_number(
+            target_order, "target_order", low=0.0, high=1.0, low_open=True, high_open=True
+        )
     check_every = real_number(check_every, "check_every", low=0.0, low_open=True)
     crystal = fcc(cells, phi)
-    total = int(round(time / dt))
-    chunk = total if target_order is None else max(1, int(round(check_every / dt)))
+    total = round(time / dt)
+    chunk = total if target_order is None else max(1, round(check_every / dt))
     p, v = crystal, maxwell_boltzmann(crystal.n, temperature, seed)
     done, wall, order, temp, c = 0, 0.0, 1.0, 0.0, 0
     while done < total:
         steps = min(chunk, total - done)
-        run = run_md(p, steps, dt=dt, damping=bath_damping, temperature=temperature,
-                     seed=seed + 1 + c, velocities=v, skin=HOT_SKIN, potential=potential, k=k,
-                     progress=progress)
+        run = run_md(
+            p,
+            steps,
+            dt=dt,
+            damping=bath_damping,
+            temperature=temperature,
+            seed=seed + 1 + c,
+            velocities=v,
+            skin=HOT_SKIN,
+            potential=potential,
+            k=k,
+            progress=progress,
+        )
         p, v, c = run.packing, run.velocities, c + 1
         done += run.steps
         wall += run.wall_time
@@ -204,15 +255,46 @@ def melted_crystal(
         order = fcc_order(p, cells)
         if run.stopped_by == "interrupted" or (target_order is not None and order <= target_order):
             break
-    relaxed = quench(p, ftol=ftol, max_steps=max_steps, potential=potential, k=k,
-                     damping=quench_damping, dt=dt, velocities=v, progress=progress)
-    params = dict(cells=_cells3(cells), phi=phi, temperature=temperature, time=time, seed=seed,
-                  target_order=target_order, check_every=check_every,
-                  bath_damping=bath_damping, quench_damping=quench_damping, dt=dt, ftol=ftol,
-                  max_steps=max_steps, potential=potential, k=k, skin_hot=HOT_SKIN)
+    relaxed = quench(
+        p,
+        ftol=ftol,
+        max_steps=max_steps,
+        potential=potential,
+        k=k,
+        damping=quench_damping,
+        dt=dt,
+        velocities=v,
+        progress=progress,
+    )
+    params = dict(
+        cells=_cells3(cells),
+        phi=phi,
+        temperature=temperature,
+        time=time,
+        seed=seed,
+        target_order=target_order,
+        check_every=check_every,
+        bath_damping=bath_damping,
+        quench_damping=quench_damping,
+        dt=dt,
+        ftol=ftol,
+        max_steps=max_steps,
+        potential=potential,
+        k=k,
+        skin_hot=HOT_SKIN,
+    )
     return HeatQuenchResult(
-        packing=relaxed.packing, minimization=relaxed, protocol="melted_crystal",
-        params=params, jammed=bool(relaxed.converged and relaxed.pressure > 0),
-        initial=crystal, hot=p, heating_time=done * dt, heating_steps=done,
-        heating_wall_time=wall, hot_temperature=temp, order_hot=order,
-        order_final=fcc_order(relaxed.packing, cells))
+        packing=relaxed.packing,
+        minimization=relaxed,
+        protocol="melted_crystal",
+        params=params,
+        jammed=bool(relaxed.converged and relaxed.pressure > 0),
+        initial=crystal,
+        hot=p,
+        heating_time=done * dt,
+        heating_steps=done,
+        heating_wall_time=wall,
+        hot_temperature=temp,
+        order_hot=order,
+        order_final=fcc_order(relaxed.packing, cells),
+    )

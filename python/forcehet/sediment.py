@@ -53,7 +53,8 @@ class SedimentResult:
         jammed: relaxation static and with a contact network.
         initial: the Packing before relaxation.
         base_z: height of the base; surface_z: max_i (z_i + r_i), the top of the pile.
-        window: (z_lo, z_hi) of the depth average; phi: packing fraction in it.
+        window: (z_lo, z_hi) of the depth average; phi: packing fraction in it (NaN if the
+            pile settled below the window).
         profile_z, profile_phi: centres of the slabs and phi in each (exact sphere-slab
             volumes), from the base to the top.
         contacts: particle-particle contacts (forcehet.Contacts; base contacts not included).
@@ -105,7 +106,7 @@ def phi_profile(p: Packing, base_z: float = 0.0, bin_width: float = 0.5, top=Non
     area = p.box[0] * p.box[1]
     v = np.zeros(edges.size)
     for s in range(0, p.n, 4096):  # chunks keep the (n, M) work array small
-        v += _volume_below(edges, p.positions[s:s + 4096, 2], p.radii[s:s + 4096]).sum(axis=0)
+        v += _volume_below(edges, p.positions[s : s + 4096, 2], p.radii[s : s + 4096]).sum(axis=0)
     return 0.5 * (edges[1:] + edges[:-1]), np.diff(v) / (area * bin_width)
 
 
@@ -132,19 +133,48 @@ def normal_stress_profile(p: Packing, z, potential: str = "harmonic", k: float =
     return out / (p.box[0] * p.box[1])
 
 
-def _relax(initial: Packing, protocol: str, params: dict, *, gravity, damping, dt, ftol,
-           max_steps, window, bin_width, skin, potential, k, progress) -> SedimentResult:
-    relaxed = quench(initial, ftol=ftol, max_steps=max_steps, skin=skin, potential=potential,
-                     k=k, progress=progress, damping=damping, dt=dt, gravity=gravity, base_z=0.0)
+def _relax(
+    initial: Packing,
+    protocol: str,
+    params: dict,
+    *,
+    gravity,
+    damping,
+    dt,
+    ftol,
+    max_steps,
+    window,
+    bin_width,
+    skin,
+    potential,
+    k,
+    progress,
+) -> SedimentResult:
+    top = float(np.max(initial.positions[:, 2] + initial.radii))
+    if top - window[1] <= window[0]:
+        raise ValueError(f"window={window}: the pile (height {top:.2f} d0) is too thin for it")
+    relaxed = quench(
+        initial,
+        ftol=ftol,
+        max_steps=max_steps,
+        skin=skin,
+        potential=potential,
+        k=k,
+        progress=progress,
+        damping=damping,
+        dt=dt,
+        gravity=gravity,
+        base_z=0.0,
+    )
     final = relaxed.packing
-    load = _core.scene_evaluate(final.positions, final.radii, final.box, final.periodic,
-                                potential, k, gravity, 0.0)
+    load = _core.scene_evaluate(
+        final.positions, final.radii, final.box, final.periodic, potential, k, gravity, 0.0
+    )
     surface = float(np.max(final.positions[:, 2] + final.radii))
     z_lo, z_hi = window[0], surface - window[1]
-    if z_hi <= z_lo:
-        raise ValueError(f"window={window}: the pile (height {surface:.2f} d0) is too thin for it")
     area = final.box[0] * final.box[1]
-    phi = volume_between(final, z_lo, z_hi) / (area * (z_hi - z_lo))
+    # The pile settled into less than the window (checked on the start): no depth average.
+    phi = volume_between(final, z_lo, z_hi) / (area * (z_hi - z_lo)) if z_hi > z_lo else np.nan
     zc, prof = phi_profile(final, 0.0, bin_width, surface)
     c = contacts(final, potential, k)
     return SedimentResult(
@@ -212,10 +242,11 @@ def sediment(
     nx, ny, nz = _cells3(cells)
     fraction = real_number(fraction, "fraction", low=0.0, high=1.0, high_open=True)
     gravity, damping, ftol, max_steps, window, bin_width, seed, potential, k = _common(
-        gravity, damping, ftol, max_steps, window, bin_width, seed, potential, k)
+        gravity, damping, ftol, max_steps, window, bin_width, seed, potential, k
+    )
     crystal = fcc((nx, ny, nz), phi=PHI_FCC)
     rng = np.random.default_rng(seed)
-    removed = int(round(fraction * crystal.n))
+    removed = round(fraction * crystal.n)
     if removed >= crystal.n:
         raise ValueError(f"fraction={fraction} removes every particle")
     keep = np.ones(crystal.n, dtype=bool)
@@ -223,12 +254,38 @@ def sediment(
     x = crystal.positions[keep].copy()
     x[:, 2] -= np.min(x[:, 2]) - 0.5  # the lowest layer rests on the base z = 0
     initial = Packing(x, crystal.radii[keep], crystal.box, (True, True, False))
-    params = dict(cells=(nx, ny, nz), fraction=fraction, removed=removed, gravity=gravity,
-                  seed=seed, damping=damping, dt=dt, ftol=ftol, max_steps=max_steps,
-                  window=window, bin_width=bin_width, skin=skin, potential=potential, k=k)
-    return _relax(initial, "iii", params, gravity=gravity, damping=damping, dt=dt, ftol=ftol,
-                  max_steps=max_steps, window=window, bin_width=bin_width, skin=skin,
-                  potential=potential, k=k, progress=progress)
+    params = dict(
+        cells=(nx, ny, nz),
+        fraction=fraction,
+        removed=removed,
+        gravity=gravity,
+        seed=seed,
+        damping=damping,
+        dt=dt,
+        ftol=ftol,
+        max_steps=max_steps,
+        window=window,
+        bin_width=bin_width,
+        skin=skin,
+        potential=potential,
+        k=k,
+    )
+    return _relax(
+        initial,
+        "iii",
+        params,
+        gravity=gravity,
+        damping=damping,
+        dt=dt,
+        ftol=ftol,
+        max_steps=max_steps,
+        window=window,
+        bin_width=bin_width,
+        skin=skin,
+        potential=potential,
+        k=k,
+        progress=progress,
+    )
 
 
 def sediment_amorphous(
@@ -262,7 +319,8 @@ def sediment_amorphous(
     width = real_number(width, "width", low=0.0, low_open=True)
     phi_initial = real_number(phi_initial, "phi_initial", low=0.0, high=0.5, low_open=True)
     gravity, damping, ftol, max_steps, window, bin_width, seed, potential, k = _common(
-        gravity, damping, ftol, max_steps, window, bin_width, seed, potential, k)
+        gravity, damping, ftol, max_steps, window, bin_width, seed, potential, k
+    )
     height = n * np.pi / 6.0 / (phi_initial * width * width)
     rng = np.random.default_rng(seed)
     x = rng.uniform(0.0, 1.0, size=(n, 3)) * np.array([width, width, height])
@@ -273,9 +331,35 @@ def sediment_amorphous(
     x = spread.packing.positions.copy()
     x[:, 2] -= np.min(x[:, 2]) - 0.5
     initial = loose.with_positions(x)
-    params = dict(n=n, width=width, phi_initial=phi_initial, gravity=gravity, seed=seed,
-                  damping=damping, dt=dt, ftol=ftol, max_steps=max_steps, window=window,
-                  bin_width=bin_width, skin=skin, potential=potential, k=k)
-    return _relax(initial, "GA", params, gravity=gravity, damping=damping, dt=dt, ftol=ftol,
-                  max_steps=max_steps, window=window, bin_width=bin_width, skin=skin,
-                  potential=potential, k=k, progress=progress)
+    params = dict(
+        n=n,
+        width=width,
+        phi_initial=phi_initial,
+        gravity=gravity,
+        seed=seed,
+        damping=damping,
+        dt=dt,
+        ftol=ftol,
+        max_steps=max_steps,
+        window=window,
+        bin_width=bin_width,
+        skin=skin,
+        potential=potential,
+        k=k,
+    )
+    return _relax(
+        initial,
+        "GA",
+        params,
+        gravity=gravity,
+        damping=damping,
+        dt=dt,
+        ftol=ftol,
+        max_steps=max_steps,
+        window=window,
+        bin_width=bin_width,
+        skin=skin,
+        potential=potential,
+        k=k,
+        progress=progress,
+    )

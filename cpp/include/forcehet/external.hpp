@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <tuple>
+#include <type_traits>
 #include <utility>
 
 #include "forcehet/types.hpp"
@@ -80,7 +81,8 @@ struct Externals {
   std::tuple<Terms...> terms;
 
   Externals() = default;
-  explicit Externals(const Terms&... t) : terms(t...) {}
+  template <class... Given, std::enable_if_t<(sizeof...(Given) > 0), int> = 0>
+  explicit Externals(const Given&... t) : terms(t...) {}
 
   double add(const double* x, const double* radii, double* f, int n) const {
     return std::apply(

@@ -1,0 +1,101 @@
+"""Protocol (iii): the fcc column under gravity (pressure at depth = weight above per area),
+the phi(z) profile, the base load, and the amorphous sedimented packing GA."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import forcehet as fh
+from forcehet.sediment import (
+    normal_stress_profile,
+    phi_profile,
+    sediment,
+    sediment_amorphous,
+    volume_between,
+)
+
+G = 1e-3  # stronger than the default, so the small column test is quick and loaded
+
+
+@pytest.fixture(scope="module")
+def column():
+    return sediment((3, 3, 6), 0.0, gravity=G, seed=0, window=(1.0, 1.0))
+
+
+def test_column_is_static_and_base_carries_the_weight(column):
+    r = column
+    assert r.protocol == "iii" and r.jammed and r.minimization.stopped_by == "static"
+    assert r.packing.periodic == (True, True, False)
+    assert r.base_z == 0.0
+    assert r.base_force == pytest.approx(r.packing.n * G, rel=1e-6)
+    assert r.base_contacts == 18  # the bottom [001] layer of 3 x 3 cells
+    assert r.params["seed"] == 0 and r.params["gravity"] == G
+
+
+def test_pressure_at_depth_is_weight_above_per_area(column):
+    p = column.packing
+    z = np.sort(p.positions[:, 2])
+    layers = np.unique(np.round(z, 2))
+    planes = 0.5 * (layers[1:] + layers[:-1])  # between consecutive [001] layers
+    sigma = normal_stress_profile(p, planes)
+    above = np.array([np.count_nonzero(p.positions[:, 2] > h) for h in planes])
+    weight = G * above / (p.box[0] * p.box[1])
+    # static equilibrium of the part above each plane: equal up to the residual forces
+    assert np.allclose(sigma, weight, rtol=1e-6)
+    # and the deepest contacts carry about L m g / (2 sqrt 2) each (L layers above)
+    assert sigma[0] > sigma[-1] > 0
+
+
+def test_phi_profile_integrates_to_the_particle_volume(column):
+    p = column.packing
+    # from below the base: the bottom spheres overlap it a little (their caps lie below z = 0)
+    _, prof = phi_profile(p, -0.5, 0.25)
+    area = p.box[0] * p.box[1]
+    assert np.sum(prof) * area * 0.25 == pytest.approx(p.n * np.pi / 6.0, rel=1e-12)
+    assert volume_between(p, -1.0, 100.0) == pytest.approx(p.n * np.pi / 6.0, rel=1e-12)
+    # one sphere cut by a plane through its centre: half its volume below
+    one = fh.Packing([[0.0, 0.0, 2.0]], [0.5], [1.0, 1.0, 1.0], (True, True, False))
+    assert volume_between(one, 0.0, 2.0) == pytest.approx(np.pi / 12.0, rel=1e-14)
+
+
+def test_window_phi_of_the_crystal_column():
+    r = sediment((3, 3, 10), 0.0, gravity=G, seed=0, window=(2.0, 2.0))
+    # fcc at phi_fcc, compressed by gravity by overlaps < 1e-2: phi a little above phi_fcc
+    assert fh.PHI_FCC < r.phi < fh.PHI_FCC * 1.01
+    lo, hi = r.window
+    assert lo == 2.0 and hi == pytest.approx(r.surface_z - 2.0)
+
+
+def test_removal_is_seeded_and_counted():
+    a = sediment((3, 3, 4), 0.06, gravity=G, seed=3, window=(1.0, 1.0))
+    b = sediment((3, 3, 4), 0.06, gravity=G, seed=3, window=(1.0, 1.0))
+    assert a.params["removed"] == round(0.06 * 144)
+    assert a.initial.n == 144 - round(0.06 * 144)
+    assert np.array_equal(a.packing.positions, b.packing.positions)
+    assert a.base_force == pytest.approx(a.packing.n * G, rel=1e-6)
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="fraction"):
+        sediment((2, 2, 2), 1.0)
+    with pytest.raises(ValueError, match="gravity"):
+        sediment((2, 2, 2), 0.0, gravity=0.0)
+    with pytest.raises(ValueError, match="window"):
+        sediment((2, 2, 2), 0.0, gravity=G, window=(5.0, 5.0))
+    with pytest.raises(ValueError, match="phi_initial"):
+        sediment_amorphous(10, phi_initial=0.7)
+
+
+def test_amorphous_sediment_small():
+    r = sediment_amorphous(600, width=6.0, gravity=G, seed=1, window=(2.0, 2.0))
+    assert r.protocol == "GA" and r.jammed
+    assert r.base_force == pytest.approx(r.packing.n * G, rel=1e-6)
+    # random deposition of frictionless spheres: near random close packing, well below fcc
+    assert 0.60 < r.phi < 0.68
+
+
+@pytest.mark.slow
+def test_amorphous_sediment_near_064():
+    r = sediment_amorphous(4000, width=12.0, seed=2)
+    assert r.jammed and 0.62 < r.phi < 0.66
