@@ -15,6 +15,7 @@ import json
 import os
 import platform
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -37,28 +38,38 @@ def c2_start(cells: int, seed: int = 0) -> fh.Packing:
 
 
 def bench_step(cells: int, steps: int) -> dict:
-    """Seconds per MD step for several scenes and per bare ForceField::compute call."""
+    """Seconds per MD step for several scenes and per bare ForceField::compute call.
+
+    A run's wall time includes the first neighbour-list build (~40 ms at N = 16,384); the
+    per-step cost is (wall(steps) - wall(0 steps)) / steps, each scene measured the same way.
+    """
     p = fh.fcc(cells)
     v = maxwell_boltzmann(p.n, 1e-8, seed=1)  # the crystal stays a crystal: few list builds
-    out = {"n": p.n, "steps": steps}
-    force = _core.time_force_calls(
-        p.positions, p.radii, p.box, p.periodic, "harmonic", 1.0, 0.1, steps
-    )
-    out["force_call"] = force
-    nve = run_md(p, steps, velocities=v)
-    out["md_nve"] = nve.wall_time / steps
-    out["md_nve_list_builds"] = nve.list_builds
-    lang = run_md(p, steps, velocities=v, damping=1.0, temperature=1e-8, seed=2)
-    out["md_langevin"] = lang.wall_time / steps
-    # The same crystal in an open-z scene with gravity and a base: the external terms.
     x = p.positions.copy()
     x[:, 2] -= x[:, 2].min() - 0.5
-    q = fh.Packing(x, p.radii, p.box, (True, True, False))
-    grav = run_md(q, steps, velocities=v, damping=0.05, gravity=1e-4, base_z=0.0)
-    out["md_gravity_base"] = grav.wall_time / steps
-    fire = fh.minimize(c2_start(cells), max_steps=steps, ftol=1e-10)
-    out["fire_step"] = fire.wall_time / max(fire.evaluations, 1)
-    out["ratio_md_nve_to_force_call"] = out["md_nve"] / force
+    q = fh.Packing(x, p.radii, p.box, (True, True, False))  # open z, on a base
+    scenes = {
+        "md_nve": (p, {}),
+        "md_langevin": (p, {"damping": 1.0, "temperature": 1e-8, "seed": 2}),
+        "md_gravity_base": (q, {"damping": 0.05, "gravity": 1e-4, "base_z": 0.0}),
+    }
+    out = {"n": p.n, "steps": steps}
+    out["force_call"] = _core.time_force_calls(
+        p.positions, p.radii, p.box, p.periodic, "harmonic", 1.0, 0.1, steps
+    )
+    for name, (packing, kw) in scenes.items():
+        zero = run_md(packing, 0, velocities=v, **kw).wall_time
+        run = run_md(packing, steps, velocities=v, **kw)
+        out[name] = (run.wall_time - zero) / steps
+        out[name + "_list_builds"] = run.list_builds
+    c2 = c2_start(cells)
+    with warnings.catch_warnings():  # a fixed number of FIRE steps, not a converged run
+        warnings.simplefilter("ignore", fh.ConvergenceWarning)
+        one = fh.minimize(c2, max_steps=1, ftol=1e-10)
+        fire = fh.minimize(c2, max_steps=steps + 1, ftol=1e-10)
+    out["fire_step"] = (fire.wall_time - one.wall_time) / steps
+    out["ratio_md_nve_to_force_call"] = out["md_nve"] / out["force_call"]
+    out["ratio_md_nve_to_fire_step"] = out["md_nve"] / out["fire_step"]
     return out
 
 

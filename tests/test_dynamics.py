@@ -194,3 +194,13 @@ def test_progress_and_interrupt():
 
     run = run_md(p, 1000, progress=stop_at_second, progress_every=100)
     assert seen == [100, 200] and run.stopped_by == "interrupted" and run.steps == 200
+
+
+@pytest.mark.slow
+def test_quench_matches_fire_from_c2_at_study_size():
+    p = c2_start(16, seed=1)  # N = 16,384 - 197
+    fire = fh.minimize(p, method="fire")
+    md = fh.minimize(p, method="md")
+    assert md.converged
+    assert md.energy == pytest.approx(fire.energy, rel=1e-8)
+    assert abs(md.contacts - fire.contacts) <= md.small_overlaps + fire.small_overlaps

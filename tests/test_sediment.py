@@ -65,6 +65,11 @@ def test_window_phi_of_the_crystal_column():
     assert fh.PHI_FCC < r.phi < fh.PHI_FCC * 1.01
     lo, hi = r.window
     assert lo == 2.0 and hi == pytest.approx(r.surface_z - 2.0)
+    # bulk of a crystal column: 12 contacts each; forces grow with depth around their mean
+    stats = r.window_statistics()
+    assert stats["z"].size == np.count_nonzero(r.in_window) > 0
+    assert np.all(stats["z"] >= 8)
+    assert np.mean(stats["f"]) == pytest.approx(1.0, rel=1e-12)
 
 
 def test_removal_is_seeded_and_counted():

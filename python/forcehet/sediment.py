@@ -79,6 +79,33 @@ class SedimentResult:
     base_force: float
     extra: dict = field(default_factory=dict)
 
+    @property
+    def in_window(self) -> np.ndarray:
+        """(N,) bool: particles whose centres lie in the depth window."""
+        z = self.packing.positions[:, 2]
+        return (z >= self.window[0]) & (z <= self.window[1])
+
+    def window_statistics(self) -> dict:
+        """Contact numbers and forces of the bulk (the depth window), for P(z) and P(f).
+
+        Returns a dict: "z" (contact numbers of the non-rattlers in the window; rattlers by
+        particle contacts only, base contacts do not enter, and the window keeps away from
+        the base), "f" (F / <F> over backbone contacts with both ends in the window, <F>
+        their mean), "mean_force" (<F>, k d0), "rattler_fraction" (in the window).
+        """
+        c, inside = self.contacts, self.in_window
+        keep = inside & ~c.rattlers
+        both = c.backbone & inside[c.i] & inside[c.j]
+        forces = c.force[both]
+        mean = float(forces.mean()) if forces.size else float("nan")
+        return {
+            "z": c.z_backbone[keep],
+            "f": forces / mean if forces.size else forces,
+            "mean_force": mean,
+            "rattler_fraction": float(np.count_nonzero(inside & c.rattlers))
+            / max(1, int(np.count_nonzero(inside))),
+        }
+
 
 def _volume_below(z: np.ndarray, zc: np.ndarray, r: np.ndarray) -> np.ndarray:
     """Volume of each sphere (centre zc, radius r) below the planes z: shape (len(zc), len(z))."""

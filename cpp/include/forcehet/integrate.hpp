@@ -93,8 +93,6 @@ struct MdResult {
 
 namespace detail {
 
-inline double kinetic_energy(ConstPositionsRef v) { return 0.5 * v.squaredNorm(); }
-
 inline bool is_static(const MdParams& p, double kinetic, int n, double fmax, double mean_f,
                       double k) {
   const double f_tol = p.force_tol > 0.0 ? p.force_tol : p.ftol * mean_f;
@@ -115,11 +113,18 @@ MdResult run_md(FF& ff, PositionsRef x, PositionsRef v, const MdParams& p, doubl
   const auto t0 = std::chrono::steady_clock::now();
   const int n = static_cast<int>(x.rows());
   const double dt = p.dt, half = 0.5 * p.dt;
+  require(x.outerStride() == 3 && v.outerStride() == 3,
+          "md: positions and velocities must be contiguous (N x 3, row-major)");
   Positions f(n, 3);
+  // The per-step vector updates run on flat 3N views: on the N x 3 row-major Refs Eigen
+  // loops row by row over 3 entries, which made them cost a third of a force call.
+  using Flat = Eigen::Map<Eigen::VectorXd>;
+  Flat xf(x.data(), 3 * static_cast<Eigen::Index>(n)), vf(v.data(), xf.size());
+  Flat ff_(f.data(), xf.size());
   Langevin bath(p.damping, p.temperature, dt, p.seed);
   MdResult r;
   Evaluation ev = ff.compute(x, f);
-  double kin = detail::kinetic_energy(v);
+  double kin = 0.5 * vf.squaredNorm();
   auto record = [&](long step) {
     r.trace_step.push_back(static_cast<double>(step));
     r.trace_energy.push_back(ev.energy);
@@ -135,13 +140,13 @@ MdResult run_md(FF& ff, PositionsRef x, PositionsRef v, const MdParams& p, doubl
   }
   while (!r.converged && step < p.max_steps) {
     ++step;
-    v += half * f;
-    x += half * v;
+    vf += half * ff_;
+    xf += half * vf;
     bath.apply(v);
-    x += half * v;
+    xf += half * vf;
     ev = ff.compute(x, f);
-    v += half * f;
-    kin = detail::kinetic_energy(v);
+    vf += half * ff_;
+    kin = 0.5 * vf.squaredNorm();
     if (!std::isfinite(ev.energy) || !std::isfinite(kin))
       throw NumericalError("md: energy is not finite at step " + std::to_string(step) +
                            " (dt too large for the forces?)");
