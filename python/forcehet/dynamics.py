@@ -11,8 +11,8 @@ limit 2 / sqrt(2 kappa z_max / m), z_max = 12 (Gershgorin bound on the dynamical
 
 Static criterion (the end of a quench or of a sedimentation): max_i |F_i| <= ftol <F>
 (or <= force_tol when an absolute force_tol > 0 is given) and kinetic energy per particle
-K / N <= ke_tol (k d0^2; the default ke_tol = None means F_tol^2 / k, the kinetic energy of a
-particle moving at the speed a residual force F_tol gives in one contact time).
+K / N <= ke_tol (k d0^2; the default ke_tol = None means F_tol^2 / k, the scale of the
+kinetic energy a residual force F_tol gives a unit mass over a time sqrt(m / k)).
 """
 
 from __future__ import annotations
