@@ -184,3 +184,15 @@ def test_method_is_passed_through():
 def test_bad_input(call, name):
     with pytest.raises(ValueError, match=name):
         call()
+
+
+@pytest.mark.slow
+def test_study_size_c6_on_one_core_within_60_s():
+    import time
+
+    t0 = time.process_time()
+    r = protocols.vacancies(16, label="C6", seed=3)
+    cpu = time.process_time() - t0
+    assert r.params["n_initial"] == 16384 and r.params["n_removed"] == round(0.06 * 16384)
+    assert r.minimization.converged and r.jammed
+    assert cpu < 60.0, cpu
