@@ -72,3 +72,18 @@ def test_stress_map_bad_input():
         analysis.stress_map(fh.fcc(2), grid=(0, 2))
     with pytest.raises(ValueError, match="packings"):
         analysis.stress_map([])
+
+
+def test_stress_map_heterogeneity_grows_with_disorder():
+    from forcehet import protocols
+
+    spread = {}
+    for label in ("C2", "C11"):
+        packings = [protocols.vacancies(6, label=label, seed=q).packing for q in (0, 1)]
+        maps = [analysis.stress_map(p, grid=(6, 6))["map"] for p in packings]
+        both = analysis.stress_map(packings, grid=(6, 6))
+        np.testing.assert_allclose(both["map"], np.mean(maps, axis=0), rtol=1e-12)
+        # Compression back to phi = 0.742 raises the mean pressure above the crystal's.
+        assert both["map"].mean() > 0
+        spread[label] = np.mean([m.std() for m in maps])
+    assert spread["C11"] > 10 * spread["C2"], spread
