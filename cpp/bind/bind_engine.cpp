@@ -8,6 +8,7 @@
 
 #include "arrays.hpp"
 #include "forcehet/forces.hpp"
+#include "forcehet/lbfgs.hpp"
 #include "forcehet/minimize.hpp"
 #include "forcehet/neighbors.hpp"
 #include "progress.hpp"
@@ -100,17 +101,19 @@ py::dict result_dict(const MinimizeResult& res, DoubleArray positions) {
 py::dict minimize(const DoubleArray& positions, const DoubleArray& radii, const DoubleArray& box,
                   std::array<bool, 3> periodic, const std::string& method,
                   const std::string& potential, double k, const StopCriteria& stop, double skin,
-                  const FireParams& fire, const CgParams& cg, const py::object& progress) {
+                  const FireParams& fire, const CgParams& cg, const py::object& progress,
+                  const LbfgsParams& lbfgs) {
   const auto x0 = positions_view(positions, "positions");
   const auto r = vector_view(radii, x0.rows(), "radii", true);
   const Box b = make_box(box, periodic);
   const PotentialKind kind = potential_kind(potential);
   check_stiffness(k);
-  if (method != "fire" && method != "cg")
-    throw InvalidArgument("method must be 'fire' or 'cg', got '" + method + "'");
+  if (method != "fire" && method != "cg" && method != "lbfgs")
+    throw InvalidArgument("method must be 'fire', 'cg' or 'lbfgs', got '" + method + "'");
   stop.validate();
   fire.validate();
   cg.validate();
+  lbfgs.validate();
   if (!(std::isfinite(skin) && skin >= 0.0)) throw InvalidArgument("skin must be >= 0");
   // The result is a new array (the input stays as it was); the minimiser works on it in place.
   DoubleArray out({static_cast<py::ssize_t>(x0.rows()), py::ssize_t{3}});
@@ -122,6 +125,7 @@ py::dict minimize(const DoubleArray& positions, const DoubleArray& radii, const 
     py::gil_scoped_release release;
     res = with_potential(kind, k, [&](const auto& pot) {
       ForceField ff(pot, Eigen::VectorXd(r), b, skin);
+      if (method == "lbfgs") return minimize_lbfgs(ff, x, stop, lbfgs, hook);
       return method == "fire" ? minimize_fire(ff, x, stop, fire, hook)
                               : minimize_cg(ff, x, stop, cg, hook);
     });
@@ -198,6 +202,13 @@ void bind_engine(py::module_& m) {
       .def_readwrite("line_max", &CgParams::line_max)
       .def_readwrite("max_move", &CgParams::max_move)
       .def_readwrite("restart_every", &CgParams::restart_every);
+  py::class_<LbfgsParams>(m, "LbfgsParams", "L-BFGS parameters (see lbfgs.hpp).")
+      .def(py::init<>())
+      .def_readwrite("memory", &LbfgsParams::memory)
+      .def_readwrite("max_move", &LbfgsParams::max_move)
+      .def_readwrite("initial_step", &LbfgsParams::initial_step)
+      .def_readwrite("energy_slack", &LbfgsParams::energy_slack)
+      .def_readwrite("max_backtracks", &LbfgsParams::max_backtracks);
 
   m.def("evaluate", &evaluate, py::arg("positions").noconvert(), py::arg("radii").noconvert(),
         py::arg("box").noconvert(), py::arg("periodic"), py::arg("potential") = "harmonic",
@@ -214,7 +225,7 @@ void bind_engine(py::module_& m) {
   m.def("minimize", &minimize, py::arg("positions").noconvert(), py::arg("radii").noconvert(),
         py::arg("box").noconvert(), py::arg("periodic"), py::arg("method"),
         py::arg("potential"), py::arg("k"), py::arg("stop"), py::arg("skin"), py::arg("fire"),
-        py::arg("cg"), py::arg("progress") = py::none(),
+        py::arg("cg"), py::arg("progress") = py::none(), py::arg("lbfgs") = LbfgsParams(),
         "Minimise the energy in one call (GIL released). Returns a dict with new positions.");
 }
 

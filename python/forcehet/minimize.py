@@ -1,4 +1,4 @@
-"""Energy minimisation: FIRE 2.0 and Polak-Ribiere conjugate gradient, each one call into
+"""Energy minimisation: FIRE 2.0, Polak-Ribiere conjugate gradient and L-BFGS, each one call into
 the core that runs to convergence with the GIL released.
 
 Stopping rule: max_i |F_i| <= ftol <F>, with <F> the mean contact force of the current
@@ -26,7 +26,7 @@ from .potential import check_potential
 DEFAULT_FTOL = 1e-10
 #: Neighbour-list skin in units of d0 (list rebuilt when a particle moved skin / 2).
 DEFAULT_SKIN = 0.1
-METHODS = ("fire", "cg", "md")
+METHODS = ("fire", "cg", "lbfgs", "md")
 
 
 @dataclass(frozen=True, eq=False)
@@ -147,6 +147,7 @@ def minimize(
     k: float = 1.0,
     fire=None,
     cg=None,
+    lbfgs=None,
     progress=None,
     progress_every: int = 1000,
     **md_options,
@@ -155,14 +156,16 @@ def minimize(
 
     Args:
         p: the packing to relax (not modified).
-        method: "fire" (FIRE 2.0), "cg" (Polak-Ribiere conjugate gradient) or "md"
+        method: "fire" (FIRE 2.0), "cg" (Polak-Ribiere conjugate gradient), "lbfgs"
+            (limited-memory BFGS, cpp/include/forcehet/lbfgs.hpp) or "md"
             (quenched, damped molecular dynamics; see forcehet.dynamics.quench).
         ftol: relative force tolerance in (0, 1): stop at max_i |F_i| <= ftol <F>.
         max_steps: iteration limit >= 1; reaching it warns ConvergenceWarning.
         force_tol: absolute tolerance (k d0); when > 0 it replaces the relative test.
         skin: neighbour-list skin >= 0 (d0).
         potential, k: pair potential name and stiffness.
-        fire, cg: parameter overrides (dict or _core.FireParams / _core.CgParams).
+        fire, cg, lbfgs: parameter overrides (dict or _core.FireParams / _core.CgParams /
+            _core.LbfgsParams).
         progress: optional callable(dict) called every progress_every steps; return False
             to stop (the result then says "interrupted").
 
@@ -182,9 +185,10 @@ def minimize(
     skin = real_number(skin, "skin", low=0.0)
     fp = _params(_core.FireParams, fire, "fire")
     cp = _params(_core.CgParams, cg, "cg")
+    lp = _params(_core.LbfgsParams, lbfgs, "lbfgs")
     t0 = time.perf_counter()
     raw = _core.minimize(p.positions, p.radii, p.box, p.periodic, method, potential, k, stop,
-                         skin, fp, cp, progress)
+                         skin, fp, cp, progress, lp)
     extra = {"python_wall_time": time.perf_counter() - t0}
     return make_result(p, raw, method=method, potential=potential, k=k, ftol=stop.ftol,
                        force_tol=stop.force_tol, max_steps=stop.max_steps, extra=extra)

@@ -1,0 +1,179 @@
+// Limited-memory BFGS (Nocedal, Math. Comp. 35, 773 (1980); Liu & Nocedal, Math. Prog. 45,
+// 503 (1989)): the third minimiser beside FIRE and CG (minimize.hpp), with the same
+// interface, stopping rule and result.
+//
+// Direction: the two-loop recursion over the last `memory` pairs (s, y) = (step, change of
+// gradient), scaled by gamma = s.y / y.y of the newest pair. The step is capped so that no
+// particle moves more than max_move. Acceptance: the full quasi-Newton step is tried first
+// and halved while the energy rises by more than a round-off slack (energy_slack |E|): at
+// convergence energy differences are round-off, so without the slack a correct step would be
+// rejected; the force test, not the energy, decides convergence. A rejected step, or a pair
+// with s.y <= 0 (the harmonic potential is only piecewise quadratic: contacts open and close),
+// clears the memory, which restarts from a scaled steepest-descent step.
+#pragma once
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <vector>
+
+#include "forcehet/minimize.hpp"
+
+namespace forcehet {
+
+struct LbfgsParams {
+  long memory = 10;            ///< (s, y) pairs kept
+  double max_move = 0.05;      ///< largest displacement of any particle in one step, units d0
+  double initial_step = 0.02;  ///< first step x += initial_step F (units 1/k) with no memory
+  double energy_slack = 1e-12; ///< accept a step if E_new <= E_old + energy_slack |E_old|
+  long max_backtracks = 30;    ///< halvings of a rejected step before giving up ("stalled")
+
+  void validate() const {
+    require(memory >= 1 && memory <= 1000, "lbfgs: memory must be in [1, 1000]");
+    require(std::isfinite(max_move) && max_move > 0.0, "lbfgs: max_move must be > 0");
+    require(std::isfinite(initial_step) && initial_step > 0.0,
+            "lbfgs: initial_step must be > 0");
+    require(std::isfinite(energy_slack) && energy_slack >= 0.0 && energy_slack < 1e-3,
+            "lbfgs: energy_slack must be in [0, 1e-3)");
+    require(max_backtracks >= 1, "lbfgs: max_backtracks must be >= 1");
+  }
+};
+
+namespace detail {
+
+inline double dot(const Positions& a, const Positions& b) {
+  return (a.array() * b.array()).sum();
+}
+
+/// Ring buffer of (s, y, 1 / s.y) with the two-loop recursion d = H f (f = -gradient).
+class LbfgsMemory {
+ public:
+  LbfgsMemory(long m, int n) : s_(m, Positions(n, 3)), y_(m, Positions(n, 3)), rho_(m, 0.0),
+                               alpha_(m, 0.0) {}
+
+  void clear() { size_ = 0; }
+  long size() const { return size_; }
+
+  /// Store a pair if its curvature s.y is positive (returns false and stores nothing if not).
+  bool push(const Positions& s, const Positions& y) {
+    const double sy = dot(s, y);
+    if (!(sy > 0.0) || !std::isfinite(sy)) return false;
+    const long m = static_cast<long>(s_.size());
+    head_ = (head_ + 1) % m;
+    s_[head_] = s;
+    y_[head_] = y;
+    rho_[head_] = 1.0 / sy;
+    size_ = std::min(size_ + 1, m);
+    return true;
+  }
+
+  /// d = H_k f by the two-loop recursion (f the force, i.e. minus the gradient).
+  void direction(const Positions& f, Positions& d) {
+    const long m = static_cast<long>(s_.size());
+    d = f;
+    for (long q = 0; q < size_; ++q) {  // newest to oldest
+      const long idx = (head_ - q + m) % m;
+      alpha_[idx] = rho_[idx] * dot(s_[idx], d);
+      d -= alpha_[idx] * y_[idx];
+    }
+    const double gamma = 1.0 / (rho_[head_] * y_[head_].squaredNorm());
+    d *= gamma;
+    for (long q = size_ - 1; q >= 0; --q) {  // oldest to newest
+      const long idx = (head_ - q + m) % m;
+      const double beta = rho_[idx] * dot(y_[idx], d);
+      d += (alpha_[idx] - beta) * s_[idx];
+    }
+  }
+
+ private:
+  std::vector<Positions> s_, y_;
+  std::vector<double> rho_, alpha_;
+  long head_ = -1;  // index of the newest pair
+  long size_ = 0;
+};
+
+}  // namespace detail
+
+/// L-BFGS from x (N x 3, modified in place to the minimum).
+template <class FF>
+MinimizeResult minimize_lbfgs(FF& ff, PositionsRef x, const StopCriteria& stop,
+                              const LbfgsParams& lp = {}, const ProgressFn& progress = {}) {
+  stop.validate();
+  lp.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  const int n = static_cast<int>(x.rows());
+  Positions f(n, 3), f_new(n, 3), d(n, 3), x0(n, 3), s(n, 3), y(n, 3);
+  detail::LbfgsMemory memory(lp.memory, n);
+  MinimizeResult r;
+  Evaluation ev = ff.compute(x, f);
+  const double e_limit = detail::energy_limit(ev.energy, n);
+  detail::check_finite(ev, e_limit, 0);
+  double fmax = max_force(f);
+  long step = 0;
+  r.stopped_by = "max_steps";
+  if (stop.forces_converged(fmax, ev.mean_contact_force())) {
+    r.converged = true;
+    r.stopped_by = "force";
+  }
+  while (!r.converged && step < stop.max_steps) {
+    ++step;
+    if (memory.size() > 0) {
+      memory.direction(f, d);
+      if (detail::dot(f, d) <= 0.0) {  // not a descent direction: forget and restart
+        memory.clear();
+      }
+    }
+    if (memory.size() == 0) d = lp.initial_step * f;
+    const double dmax = d.rowwise().norm().maxCoeff();
+    if (!(dmax > 0.0)) break;  // zero force everywhere: nothing to do
+    if (dmax > lp.max_move) d *= lp.max_move / dmax;
+    x0 = x;
+    const double e_old = ev.energy;
+    const double slack = lp.energy_slack * std::abs(e_old);
+    Evaluation trial;
+    bool accepted = false;
+    double a = 1.0;
+    for (long b = 0; b <= lp.max_backtracks; ++b) {
+      x = x0 + a * d;
+      trial = ff.compute(x, f_new);
+      if (std::isfinite(trial.energy) && trial.energy <= e_old + slack) {
+        accepted = true;
+        break;
+      }
+      a *= 0.5;
+      memory.clear();  // the model overshot: its curvature information is stale
+    }
+    if (!accepted) {  // back to the last accepted point, whose forces are still in f
+      x = x0;
+      ev = ff.compute(x, f);
+      r.stopped_by = "stalled";
+      break;
+    }
+    detail::check_finite(trial, e_limit, step);
+    s = a * d;
+    y = f - f_new;  // gradient change g_new - g_old = -(f_new - f)
+    memory.push(s, y);
+    f.swap(f_new);
+    ev = trial;
+    fmax = max_force(f);
+    if (stop.forces_converged(fmax, ev.mean_contact_force())) {
+      r.converged = true;
+      r.stopped_by = "force";
+      break;
+    }
+    if (stop.etol > 0.0 && std::abs(ev.energy - e_old) <= stop.etol * std::abs(ev.energy)) {
+      r.converged = true;
+      r.stopped_by = "energy";
+      break;
+    }
+    if (!detail::report(progress, stop, step, ff.evaluations(), ev, fmax)) {
+      r.stopped_by = "interrupted";
+      break;
+    }
+  }
+  r.steps = step;
+  detail::finish(r, ff, ev, fmax, t0);
+  return r;
+}
+
+}  // namespace forcehet

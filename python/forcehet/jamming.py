@@ -1,0 +1,288 @@
+"""Packings just above jamming, made on purpose: bisection in phi (O'Hern et al., PRE 68,
+011306 (2003)).
+
+From uniformly random centres (forcehet.random_packing) the energy is minimised; the
+minimised packing is *jammed* when its energy per particle stays above a floor (it cannot
+relax its overlaps away) and *unjammed* when the overlaps relax to (almost) nothing. The
+packing fraction is then changed by a step dphi, compressing when unjammed and
+decompressing when jammed (affinely, from the last minimised state, as O'Hern et al. did),
+and dphi is halved at every change of direction. The bracket [phi_lo, phi_hi] (largest
+unjammed, smallest jammed phi seen) narrows to the jamming point phi_J of this protocol and
+seed. Finally the smallest jammed packing is compressed to the target (phi_J + delta_phi, or
+the phi where the pressure equals the target, found by bisection on p(phi), which is
+linear just above jamming for the harmonic potential) and minimised to a tight tolerance.
+
+Precision near jamming: positions are stored to eps * L (L the box length), so overlaps and
+forces carry an absolute round-off of about 2 k eps L. At pressure p the mean contact force
+is of order p d0^2, so the relative force tolerance cannot usefully go below about
+2 eps L / p: for N = 1,000 and p = 1e-6 that is ~2e-8. ``ftol`` is therefore raised to that
+floor (times a safety factor) when it asks for less, and the result says so in ``params``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _core
+from ._validate import choice, integer, real_number
+from .lattice import random_packing
+from .minimize import _params, make_result, stop_criteria
+from .packing import Packing
+from .potential import check_potential
+
+#: Energy per particle (k d0^2) below which a minimised packing counts as unjammed: overlaps
+#: of ~1e-10 d0, i.e. a pressure ~1e-10, far below any target this module aims at.
+ENERGY_FLOOR = 1e-20
+#: Relative force tolerance of the minimisations inside the bisection (classification only).
+BISECT_FTOL = 1e-5
+#: Safety factor over the round-off floor 2 eps L / <F> of the relative force tolerance.
+ROUNDOFF_FACTOR = 20.0
+
+_METHODS = ("fire", "cg", "lbfgs")
+
+
+@dataclass(frozen=True, eq=False)
+class JammedResult:
+    """A packing a controlled distance above its jamming point.
+
+    Attributes:
+        packing: the minimised packing at phi = phi_j + delta_phi (or at the target pressure).
+        phi_j: estimate of the jamming packing fraction (midpoint of the final bracket).
+        phi_j_bracket: (phi_lo, phi_hi): largest unjammed and smallest jammed phi seen.
+        pressure: pressure of `packing` (k / d0).
+        delta_phi: packing.phi - phi_j.
+        minimization: MinimizeResult of the final minimisation.
+        params: everything needed to reproduce it (n, seed, target, tolerances, method).
+        history: one dict per minimisation: phi, energy per particle, pressure, jammed, steps.
+    """
+
+    packing: Packing
+    phi_j: float
+    phi_j_bracket: tuple
+    pressure: float
+    delta_phi: float
+    minimization: object
+    params: dict
+    history: list = field(default_factory=list)
+
+
+class _Relaxer:
+    """Minimises at fixed box and classifies jammed / unjammed; keeps the history."""
+
+    def __init__(self, method, potential, k, skin, max_steps, options):
+        self.method, self.potential, self.k, self.skin = method, potential, k, skin
+        self.max_steps = max_steps
+        self.fire = _params(_core.FireParams, options.get("fire"), "fire")
+        self.cg = _params(_core.CgParams, options.get("cg"), "cg")
+        self.lbfgs = options.get("lbfgs")
+        self.history = []
+
+    def raw(self, p: Packing, ftol: float, floor: bool):
+        """One core minimisation. With floor=True it also stops (as 'interrupted') once
+        E / N < ENERGY_FLOOR, which is how an unjammed packing ends."""
+        stop = stop_criteria(ftol, 0.0, self.max_steps, progress_every=200)
+        limit = ENERGY_FLOOR * p.n
+
+        def below_floor(state):
+            return state["energy"] >= limit
+
+        args = [p.positions, p.radii, p.box, p.periodic, self.method, self.potential, self.k,
+                stop, self.skin, self.fire, self.cg]
+        if self.lbfgs is not None or self.method == "lbfgs":
+            args.append(_params(_core.LbfgsParams, self.lbfgs, "lbfgs"))
+        raw = _core.minimize(*args, below_floor if floor else None)
+        return raw, stop
+
+    def classify(self, p: Packing, ftol: float):
+        """(minimised packing, jammed?, pressure)."""
+        raw, _ = self.raw(p, ftol, floor=True)
+        q = p.with_positions(raw["positions"])
+        e_per = raw["energy"] / p.n
+        pressure = float(np.trace(raw["virial"]) / (3.0 * p.volume))
+        jammed = bool(raw["converged"]) and e_per > ENERGY_FLOOR
+        if not raw["converged"] and raw["stopped_by"] not in ("interrupted",):
+            # max_steps or stalled: treat as jammed only if clearly overlapped; record it.
+            jammed = e_per > ENERGY_FLOOR
+        self.history.append({"phi": p.phi, "energy_per_particle": e_per, "pressure": pressure,
+                             "jammed": jammed, "steps": int(raw["steps"]),
+                             "stopped_by": str(raw["stopped_by"])})
+        return q, jammed, pressure
+
+
+def _roundoff_ftol(p: Packing, mean_force: float, k: float) -> float:
+    """The smallest meaningful relative force tolerance at this scale (module docstring)."""
+    if mean_force <= 0.0:
+        return BISECT_FTOL
+    return ROUNDOFF_FACTOR * 2.0 * k * np.finfo(float).eps * float(np.max(p.box)) / mean_force
+
+
+def jammed(
+    n: int,
+    *,
+    pressure: float | None = None,
+    delta_phi: float | None = None,
+    seed: int,
+    phi_start: float = 0.62,
+    dphi_start: float = 1e-2,
+    phi_tol: float | None = None,
+    pressure_rtol: float = 0.05,
+    radii=None,
+    method: str = "fire",
+    ftol: float = 1e-10,
+    max_steps: int = 2_000_000,
+    max_iterations: int = 200,
+    skin: float = 0.1,
+    potential: str = "harmonic",
+    k: float = 1.0,
+    **options,
+) -> JammedResult:
+    """A packing of n spheres just above its jamming point, by bisection in phi.
+
+    Exactly one of ``pressure`` and ``delta_phi`` is given.
+
+    Args:
+        n: number of particles >= 2.
+        pressure: target pressure (k / d0) > 0; the result is within pressure_rtol of it.
+        delta_phi: target distance above the jamming point, > 0.
+        seed: seed of the random initial positions (numpy default_rng), stored in params.
+        phi_start: packing fraction of the random initial state, in (0, 1).
+        dphi_start: first compression / decompression step.
+        phi_tol: width of the final bracket on phi_J; default delta_phi / 100, or for a
+            pressure target 1e-3 of the phi step that pressure needs (at least 1e-12).
+        pressure_rtol: relative tolerance on the target pressure.
+        radii: (n,) radii; default 0.5 (monodisperse, d0 = 1).
+        method: minimiser, "fire", "cg" or "lbfgs".
+        ftol: relative force tolerance of the final minimisation (raised to the round-off
+            floor when it asks for less; see the module docstring).
+        max_steps: iteration limit of each minimisation.
+        max_iterations: limit on the number of minimisations in all.
+        skin, potential, k: as in forcehet.minimize.
+        **options: fire=, cg=, lbfgs= parameter dicts for the minimiser.
+
+    Returns:
+        JammedResult.
+
+    Raises:
+        ValueError: bad arguments, or both / neither of pressure and delta_phi.
+        RuntimeError: the bisection did not bracket phi_J within max_iterations.
+    """
+    n = integer(n, "n", low=2)
+    seed = integer(seed, "seed", low=0)
+    if (pressure is None) == (delta_phi is None):
+        raise ValueError("jammed: give exactly one of pressure= and delta_phi=")
+    if pressure is not None:
+        pressure = real_number(pressure, "pressure", low=0.0, high=1.0, low_open=True)
+    if delta_phi is not None:
+        delta_phi = real_number(delta_phi, "delta_phi", low=0.0, high=0.2, low_open=True)
+    phi_start = real_number(phi_start, "phi_start", low=0.0, high=1.0, low_open=True,
+                            high_open=True)
+    dphi_start = real_number(dphi_start, "dphi_start", low=0.0, high=0.1, low_open=True)
+    pressure_rtol = real_number(pressure_rtol, "pressure_rtol", low=0.0, high=1.0,
+                                low_open=True, high_open=True)
+    method = choice(method, "method", _METHODS)
+    ftol = real_number(ftol, "ftol", low=0.0, high=1.0, low_open=True, high_open=True)
+    max_steps = integer(max_steps, "max_steps", low=1)
+    max_iterations = integer(max_iterations, "max_iterations", low=2)
+    skin = real_number(skin, "skin", low=0.0)
+    potential, k = check_potential(potential, k)
+    unknown = set(options) - {"fire", "cg", "lbfgs"}
+    if unknown:
+        raise ValueError(f"jammed: unknown options {sorted(unknown)}")
+    if phi_tol is None:
+        # Just above jamming p ~ 0.2-0.5 k dphi (harmonic): 1e-3 of the step a pressure needs.
+        phi_tol = delta_phi / 100.0 if delta_phi is not None else 1e-3 * pressure / k
+    phi_tol = real_number(max(phi_tol, 1e-12), "phi_tol", low=0.0, low_open=True)
+
+    relax = _Relaxer(method, potential, k, skin, max_steps, options)
+    p, is_jammed, _ = relax.classify(random_packing(n, phi_start, seed, radii), BISECT_FTOL)
+    phi_lo, phi_hi = (-np.inf, p.phi) if is_jammed else (p.phi, np.inf)
+    best = p if is_jammed else None  # the smallest-phi jammed packing so far
+    step, direction = dphi_start, (-1 if is_jammed else 1)
+    iterations = 1
+    while not (np.isfinite(phi_lo) and np.isfinite(phi_hi) and phi_hi - phi_lo <= phi_tol):
+        if iterations >= max_iterations:
+            raise RuntimeError(f"jammed: no bracket of width {phi_tol:g} on phi_J after "
+                               f"{iterations} minimisations (bracket [{phi_lo}, {phi_hi}])")
+        phi_new = p.phi + direction * step
+        if not 0.0 < phi_new < 1.0:
+            raise RuntimeError(f"jammed: bisection left (0, 1) at phi = {phi_new}")
+        p, now_jammed, _ = relax.classify(p.with_phi(phi_new), BISECT_FTOL)
+        iterations += 1
+        if now_jammed:
+            phi_hi = min(phi_hi, p.phi)
+            if best is None or p.phi <= best.phi:
+                best = p
+        else:
+            phi_lo = max(phi_lo, p.phi)
+        new_direction = -1 if now_jammed else 1
+        if new_direction != direction:
+            step *= 0.5
+        direction = new_direction
+        # Never step outside the bracket: halve until inside (bisection proper).
+        while np.isfinite(phi_lo) and np.isfinite(phi_hi) and not (
+            phi_lo < p.phi + direction * step < phi_hi
+        ):
+            step *= 0.5
+    phi_j = 0.5 * (phi_lo + phi_hi)
+
+    final_ftol = ftol
+    if delta_phi is not None:
+        target = best.with_phi(phi_j + delta_phi)
+        raw, stop, final_ftol = _final(relax, target, ftol, k, delta_phi)
+        final = target
+    else:
+        final, raw, stop, final_ftol, iterations = _pressure_target(
+            relax, best, phi_j, pressure, pressure_rtol, ftol, k, max_iterations - iterations)
+    result = make_result(final, raw, method=method, potential=potential, k=k, ftol=stop.ftol,
+                         force_tol=0.0, max_steps=max_steps)
+    params = {"n": n, "seed": seed, "pressure": pressure, "delta_phi": delta_phi,
+              "phi_start": phi_start, "dphi_start": dphi_start, "phi_tol": phi_tol,
+              "pressure_rtol": pressure_rtol, "method": method, "ftol_asked": ftol,
+              "ftol": final_ftol, "bisect_ftol": BISECT_FTOL, "energy_floor": ENERGY_FLOOR,
+              "max_steps": max_steps, "skin": skin, "potential": potential, "k": k,
+              "minimisations": len(relax.history) + 1}
+    return JammedResult(packing=result.packing, phi_j=phi_j, phi_j_bracket=(phi_lo, phi_hi),
+                        pressure=result.pressure, delta_phi=result.packing.phi - phi_j,
+                        minimization=result, params=params, history=relax.history)
+
+
+def _final(relax: _Relaxer, p: Packing, ftol: float, k: float, scale: float):
+    """Tight minimisation of p: a loose pass to learn <F>, then ftol raised to the round-off
+    floor if needed. Returns (raw dict, StopCriteria, the ftol used)."""
+    raw, _ = relax.raw(p, BISECT_FTOL, floor=False)
+    p = p.with_positions(raw["positions"])
+    use = max(ftol, _roundoff_ftol(p, raw["mean_contact_force"], k))
+    use = min(use, BISECT_FTOL)
+    raw, stop = relax.raw(p, use, floor=False)
+    return raw, stop, use
+
+
+def _pressure_target(relax, best, phi_j, target, rtol, ftol, k, budget):
+    """Bisection on p(phi) between phi_j and a phi with p > target; then the final pass."""
+    lo, hi = phi_j, None
+    p_state = best
+    phi = phi_j + 4.0 * target / k  # p ~ 0.25-0.5 k dphi: usually a little above target
+    for it in range(max(budget, 2)):
+        q, _, pres = relax.classify(p_state.with_phi(phi), BISECT_FTOL)
+        if abs(pres / target - 1.0) <= 0.5 * rtol:
+            raw, stop, used = _final(relax, q, ftol, k, target)
+            pres_final = float(np.trace(raw["virial"]) / (3.0 * q.volume))
+            if abs(pres_final / target - 1.0) <= rtol:
+                return q, raw, stop, used, it
+        if pres > target:
+            hi = phi
+            p_state = q
+        else:
+            lo = phi
+            if q.phi >= p_state.phi or pres > 0.0:
+                p_state = q
+        if hi is None:
+            phi = phi_j + 2.0 * (phi - phi_j)
+        elif lo > phi_j and pres > 0.0:
+            # linear p(phi) through the last two states: secant, kept inside the bracket
+            phi = 0.5 * (lo + hi)
+        else:
+            phi = 0.5 * (lo + hi)
+    raise RuntimeError(f"jammed: pressure {target:g} not reached within rtol {rtol:g}")
