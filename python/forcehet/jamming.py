@@ -76,7 +76,7 @@ class _Relaxer:
         self.max_steps = max_steps
         self.fire = _params(_core.FireParams, options.get("fire"), "fire")
         self.cg = _params(_core.CgParams, options.get("cg"), "cg")
-        self.lbfgs = options.get("lbfgs")
+        self.lbfgs = _params(_core.LbfgsParams, options.get("lbfgs"), "lbfgs")
         self.history = []
 
     def raw(self, p: Packing, ftol: float, floor: bool):
@@ -88,11 +88,10 @@ class _Relaxer:
         def below_floor(state):
             return state["energy"] >= limit
 
-        args = [p.positions, p.radii, p.box, p.periodic, self.method, self.potential, self.k,
-                stop, self.skin, self.fire, self.cg]
-        if self.lbfgs is not None or self.method == "lbfgs":
-            args.append(_params(_core.LbfgsParams, self.lbfgs, "lbfgs"))
-        raw = _core.minimize(*args, below_floor if floor else None)
+        raw = _core.minimize(
+            p.positions, p.radii, p.box, p.periodic, self.method, self.potential, self.k,
+            stop, self.skin, self.fire, self.cg, below_floor if floor else None, self.lbfgs,
+        )  # fmt: skip
         return raw, stop
 
     def classify(self, p: Packing, ftol: float):
@@ -129,7 +128,7 @@ def jammed(
     phi_tol: float | None = None,
     pressure_rtol: float = 0.05,
     radii=None,
-    method: str = "fire",
+    method: str = "lbfgs",
     ftol: float = 1e-10,
     max_steps: int = 2_000_000,
     max_iterations: int = 200,
@@ -153,7 +152,8 @@ def jammed(
             pressure target 1e-3 of the phi step that pressure needs (at least 1e-12).
         pressure_rtol: relative tolerance on the target pressure.
         radii: (n,) radii; default 0.5 (monodisperse, d0 = 1).
-        method: minimiser, "fire", "cg" or "lbfgs".
+        method: minimiser, "fire", "cg" or "lbfgs" (default: near jamming L-BFGS was 5x
+            faster than CG and 30x faster than FIRE here; docs/tradeoffs.md).
         ftol: relative force tolerance of the final minimisation (raised to the round-off
             floor when it asks for less; see the module docstring).
         max_steps: iteration limit of each minimisation.
@@ -203,9 +203,14 @@ def jammed(
     iterations = 1
     while not (np.isfinite(phi_lo) and np.isfinite(phi_hi) and phi_hi - phi_lo <= phi_tol):
         if iterations >= max_iterations:
-            raise RuntimeError(f"jammed: no bracket of width {phi_tol:g} on phi_J after "
-                               f"{iterations} minimisations (bracket [{phi_lo}, {phi_hi}])")
-        phi_new = p.phi + direction * step
+            raise RuntimeError(
+                f"jammed: no bracket of width {phi_tol:g} on phi_J after "
+                f"{iterations} minimisations (bracket [{phi_lo}, {phi_hi}])"
+            )
+        if np.isfinite(phi_lo) and np.isfinite(phi_hi):
+            phi_new = 0.5 * (phi_lo + phi_hi)  # bracketed: bisect, from the last state
+        else:
+            phi_new = p.phi + direction * step  # not yet: keep stepping the same way
         if not 0.0 < phi_new < 1.0:
             raise RuntimeError(f"jammed: bisection left (0, 1) at phi = {phi_new}")
         p, now_jammed, _ = relax.classify(p.with_phi(phi_new), BISECT_FTOL)
@@ -216,15 +221,6 @@ def jammed(
                 best = p
         else:
             phi_lo = max(phi_lo, p.phi)
-        new_direction = -1 if now_jammed else 1
-        if new_direction != direction:
-            step *= 0.5
-        direction = new_direction
-        # Never step outside the bracket: halve until inside (bisection proper).
-        while np.isfinite(phi_lo) and np.isfinite(phi_hi) and not (
-            phi_lo < p.phi + direction * step < phi_hi
-        ):
-            step *= 0.5
     phi_j = 0.5 * (phi_lo + phi_hi)
 
     final_ftol = ftol

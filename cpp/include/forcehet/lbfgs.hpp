@@ -5,7 +5,8 @@
 // Direction: the two-loop recursion over the last `memory` pairs (s, y) = (step, change of
 // gradient), scaled by gamma = s.y / y.y of the newest pair. The step is capped so that no
 // particle moves more than max_move. Acceptance: the full quasi-Newton step is tried first
-// and halved while the energy rises by more than a round-off slack (energy_slack |E|): at
+// and halved while the energy rises by more than a round-off slack (energy_slack |E| plus
+// 4 eps X sum_c F_c, X the coordinate scale: the error of E from the overlaps' round-off): at
 // convergence energy differences are round-off, so without the slack a correct step would be
 // rejected; the force test, not the energy, decides convergence. A rejected step, or a pair
 // with s.y <= 0 (the harmonic potential is only piecewise quadratic: contacts open and close),
@@ -15,6 +16,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "forcehet/minimize.hpp"
@@ -129,7 +131,11 @@ MinimizeResult minimize_lbfgs(FF& ff, PositionsRef x, const StopCriteria& stop,
     if (dmax > lp.max_move) d *= lp.max_move / dmax;
     x0 = x;
     const double e_old = ev.energy;
-    const double slack = lp.energy_slack * std::abs(e_old);
+    // Energy round-off: each overlap carries ~eps * (coordinate scale) of error, so E carries
+    // up to sum_c F_c * that; near convergence real decreases are smaller than it.
+    const double scale = std::max(ff.box().length.maxCoeff(), x.cwiseAbs().maxCoeff());
+    const double slack = lp.energy_slack * std::abs(e_old) +
+                         4.0 * std::numeric_limits<double>::epsilon() * scale * ev.force_sum;
     Evaluation trial;
     bool accepted = false;
     double a = 1.0;
@@ -172,7 +178,7 @@ MinimizeResult minimize_lbfgs(FF& ff, PositionsRef x, const StopCriteria& stop,
     }
   }
   r.steps = step;
-  detail::finish(r, ff, ev, fmax, t0);
+  detail::finish(r, ff, x, ev, fmax, t0);
   return r;
 }
 
