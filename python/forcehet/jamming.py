@@ -71,9 +71,9 @@ class JammedResult:
 class _Relaxer:
     """Minimises at fixed box and classifies jammed / unjammed; keeps the history."""
 
-    def __init__(self, method, potential, k, skin, max_steps, options):
+    def __init__(self, method, potential, k, skin, bisect_max_steps, max_steps, options):
         self.method, self.potential, self.k, self.skin = method, potential, k, skin
-        self.max_steps = max_steps
+        self.bisect_max_steps, self.max_steps = bisect_max_steps, max_steps
         self.fire = _params(_core.FireParams, options.get("fire"), "fire")
         self.cg = _params(_core.CgParams, options.get("cg"), "cg")
         self.lbfgs = _params(_core.LbfgsParams, options.get("lbfgs"), "lbfgs")
@@ -82,7 +82,8 @@ class _Relaxer:
     def raw(self, p: Packing, ftol: float, floor: bool):
         """One core minimisation. With floor=True it also stops (as 'interrupted') once
         E / N < ENERGY_FLOOR, which is how an unjammed packing ends."""
-        stop = stop_criteria(ftol, 0.0, self.max_steps, progress_every=200)
+        steps = self.bisect_max_steps if floor else self.max_steps
+        stop = stop_criteria(ftol, 0.0, steps, progress_every=200)
         limit = ENERGY_FLOOR * p.n
 
         def below_floor(state):
@@ -131,6 +132,7 @@ def jammed(
     method: str = "lbfgs",
     ftol: float = 1e-10,
     max_steps: int = 2_000_000,
+    bisect_max_steps: int = 200_000,
     max_iterations: int = 200,
     skin: float = 0.1,
     potential: str = "harmonic",
@@ -149,14 +151,17 @@ def jammed(
         phi_start: packing fraction of the random initial state, in (0, 1).
         dphi_start: first compression / decompression step.
         phi_tol: width of the final bracket on phi_J; default delta_phi / 100, or for a
-            pressure target 1e-3 of the phi step that pressure needs (at least 1e-12).
+            pressure target 1e-2 pressure / k (a few % of the phi step that pressure needs;
+            phi_J then only seeds the secant on p(phi)); at least 1e-12.
         pressure_rtol: relative tolerance on the target pressure.
         radii: (n,) radii; default 0.5 (monodisperse, d0 = 1).
         method: minimiser, "fire", "cg" or "lbfgs" (default: near jamming L-BFGS was 5x
             faster than CG and 30x faster than FIRE here; docs/tradeoffs.md).
         ftol: relative force tolerance of the final minimisation (raised to the round-off
             floor when it asks for less; see the module docstring).
-        max_steps: iteration limit of each minimisation.
+        max_steps: iteration limit of the final minimisation.
+        bisect_max_steps: iteration limit of each classifying minimisation; one that hits it
+            (a packing within ~1e-9 of phi_J relaxes very slowly) is classified by its energy.
         max_iterations: limit on the number of minimisations in all.
         skin, potential, k: as in forcehet.minimize.
         **options: fire=, cg=, lbfgs= parameter dicts for the minimiser.
@@ -184,6 +189,7 @@ def jammed(
     method = choice(method, "method", _METHODS)
     ftol = real_number(ftol, "ftol", low=0.0, high=1.0, low_open=True, high_open=True)
     max_steps = integer(max_steps, "max_steps", low=1)
+    bisect_max_steps = integer(bisect_max_steps, "bisect_max_steps", low=1)
     max_iterations = integer(max_iterations, "max_iterations", low=2)
     skin = real_number(skin, "skin", low=0.0)
     potential, k = check_potential(potential, k)
@@ -191,11 +197,11 @@ def jammed(
     if unknown:
         raise ValueError(f"jammed: unknown options {sorted(unknown)}")
     if phi_tol is None:
-        # Just above jamming p ~ 0.2-0.5 k dphi (harmonic): 1e-3 of the step a pressure needs.
-        phi_tol = delta_phi / 100.0 if delta_phi is not None else 1e-3 * pressure / k
+        # Just above jamming p ~ 0.8 k dphi (harmonic, measured): a few % of the step needed.
+        phi_tol = delta_phi / 100.0 if delta_phi is not None else 1e-2 * pressure / k
     phi_tol = real_number(max(phi_tol, 1e-12), "phi_tol", low=0.0, low_open=True)
 
-    relax = _Relaxer(method, potential, k, skin, max_steps, options)
+    relax = _Relaxer(method, potential, k, skin, bisect_max_steps, max_steps, options)
     p, is_jammed, _ = relax.classify(random_packing(n, phi_start, seed, radii), BISECT_FTOL)
     phi_lo, phi_hi = (-np.inf, p.phi) if is_jammed else (p.phi, np.inf)
     best = p if is_jammed else None  # the smallest-phi jammed packing so far
@@ -237,7 +243,7 @@ def jammed(
               "phi_start": phi_start, "dphi_start": dphi_start, "phi_tol": phi_tol,
               "pressure_rtol": pressure_rtol, "method": method, "ftol_asked": ftol,
               "ftol": final_ftol, "bisect_ftol": BISECT_FTOL, "energy_floor": ENERGY_FLOOR,
-              "max_steps": max_steps, "skin": skin, "potential": potential, "k": k,
+              "max_steps": max_steps, "bisect_max_steps": bisect_max_steps, "skin": skin, "potential": potential, "k": k,
               "minimisations": len(relax.history) + 1}
     return JammedResult(packing=result.packing, phi_j=phi_j, phi_j_bracket=(phi_lo, phi_hi),
                         pressure=result.pressure, delta_phi=result.packing.phi - phi_j,
@@ -256,29 +262,31 @@ def _final(relax: _Relaxer, p: Packing, ftol: float, k: float, scale: float):
 
 
 def _pressure_target(relax, best, phi_j, target, rtol, ftol, k, budget):
-    """Bisection on p(phi) between phi_j and a phi with p > target; then the final pass."""
-    lo, hi = phi_j, None
-    p_state = best
-    phi = phi_j + 4.0 * target / k  # p ~ 0.25-0.5 k dphi: usually a little above target
+    """Find phi with p(phi) = target by the secant through (phi_j, 0) and the last state
+    (p is linear in phi - phi_j just above jamming for the harmonic potential), safeguarded
+    by bisection inside the bracket; then the final tight pass. Returns (packing, raw dict,
+    StopCriteria, ftol used, iterations)."""
+    lo, hi = phi_j, np.inf
+    state = best
+    phi = phi_j + 2.0 * target / k  # measured p ~ 0.8 k (phi - phi_j): a little above target
     for it in range(max(budget, 2)):
-        q, _, pres = relax.classify(p_state.with_phi(phi), BISECT_FTOL)
-        if abs(pres / target - 1.0) <= 0.5 * rtol:
+        q, jammed_now, pres = relax.classify(state.with_phi(phi), BISECT_FTOL)
+        if jammed_now and abs(pres / target - 1.0) <= 0.5 * rtol:
             raw, stop, used = _final(relax, q, ftol, k, target)
             pres_final = float(np.trace(raw["virial"]) / (3.0 * q.volume))
             if abs(pres_final / target - 1.0) <= rtol:
-                return q, raw, stop, used, it
+                return q, raw, stop, used, it + 1
         if pres > target:
-            hi = phi
-            p_state = q
+            hi = min(hi, phi)
         else:
-            lo = phi
-            if q.phi >= p_state.phi or pres > 0.0:
-                p_state = q
-        if hi is None:
+            lo = max(lo, phi)
+        if jammed_now:
+            state = q  # carry the relaxed configuration, as in the bisection
+        guess = phi_j + (phi - phi_j) * target / pres if jammed_now and pres > 0 else np.inf
+        if lo < guess < hi:
+            phi = guess
+        elif np.isfinite(hi):
+            phi = 0.5 * (lo + hi)
+        else:
             phi = phi_j + 2.0 * (phi - phi_j)
-        elif lo > phi_j and pres > 0.0:
-            # linear p(phi) through the last two states: secant, kept inside the bracket
-            phi = 0.5 * (lo + hi)
-        else:
-            phi = 0.5 * (lo + hi)
     raise RuntimeError(f"jammed: pressure {target:g} not reached within rtol {rtol:g}")
