@@ -105,7 +105,10 @@ def test_half_the_particles_shrunk(fraction, shrink):
     _check_relaxed(res, 1e-10)
     c = fh.contacts(res.packing)
     i, j, r, dij = _pairs_numpy(res.packing)
-    assert i.size == c.size  # no contact missed or invented by the cell list
+    # No contact missed or invented by the cell list: the same pairs, the same overlaps.
+    ours = sorted(zip(np.minimum(c.i, c.j).tolist(), np.maximum(c.i, c.j).tolist()))
+    assert ours == sorted(zip(i.tolist(), j.tolist()))
+    assert np.sort(c.overlap) == pytest.approx(np.sort(dij - r), abs=1e-14)
     n_nr = p.n - c.n_rattlers
     assert np.count_nonzero(c.backbone) >= 3 * (n_nr - 1) + 1
     assert res.small_overlaps <= 0.001 * c.size

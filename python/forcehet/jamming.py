@@ -105,9 +105,16 @@ class _Relaxer:
         if not raw["converged"] and raw["stopped_by"] not in ("interrupted",):
             # max_steps or stalled: treat as jammed only if clearly overlapped; record it.
             jammed = e_per > ENERGY_FLOOR
-        self.history.append({"phi": p.phi, "energy_per_particle": e_per, "pressure": pressure,
-                             "jammed": jammed, "steps": int(raw["steps"]),
-                             "stopped_by": str(raw["stopped_by"])})
+        self.history.append(
+            {
+                "phi": p.phi,
+                "energy_per_particle": e_per,
+                "pressure": pressure,
+                "jammed": jammed,
+                "steps": int(raw["steps"]),
+                "stopped_by": str(raw["stopped_by"]),
+            }
+        )
         return q, jammed, pressure
 
 
@@ -181,11 +188,13 @@ def jammed(
         pressure = real_number(pressure, "pressure", low=0.0, high=1.0, low_open=True)
     if delta_phi is not None:
         delta_phi = real_number(delta_phi, "delta_phi", low=0.0, high=0.2, low_open=True)
-    phi_start = real_number(phi_start, "phi_start", low=0.0, high=1.0, low_open=True,
-                            high_open=True)
+    phi_start = real_number(
+        phi_start, "phi_start", low=0.0, high=1.0, low_open=True, high_open=True
+    )
     dphi_start = real_number(dphi_start, "dphi_start", low=0.0, high=0.1, low_open=True)
-    pressure_rtol = real_number(pressure_rtol, "pressure_rtol", low=0.0, high=1.0,
-                                low_open=True, high_open=True)
+    pressure_rtol = real_number(
+        pressure_rtol, "pressure_rtol", low=0.0, high=1.0, low_open=True, high_open=True
+    )
     method = choice(method, "method", _METHODS)
     ftol = real_number(ftol, "ftol", low=0.0, high=1.0, low_open=True, high_open=True)
     max_steps = integer(max_steps, "max_steps", low=1)
@@ -236,18 +245,49 @@ def jammed(
         final = target
     else:
         final, raw, stop, final_ftol, iterations = _pressure_target(
-            relax, best, phi_j, pressure, pressure_rtol, ftol, k, max_iterations - iterations)
-    result = make_result(final, raw, method=method, potential=potential, k=k, ftol=stop.ftol,
-                         force_tol=0.0, max_steps=max_steps)
-    params = {"n": n, "seed": seed, "pressure": pressure, "delta_phi": delta_phi,
-              "phi_start": phi_start, "dphi_start": dphi_start, "phi_tol": phi_tol,
-              "pressure_rtol": pressure_rtol, "method": method, "ftol_asked": ftol,
-              "ftol": final_ftol, "bisect_ftol": BISECT_FTOL, "energy_floor": ENERGY_FLOOR,
-              "max_steps": max_steps, "bisect_max_steps": bisect_max_steps, "skin": skin, "potential": potential, "k": k,
-              "minimisations": len(relax.history) + 1}
-    return JammedResult(packing=result.packing, phi_j=phi_j, phi_j_bracket=(phi_lo, phi_hi),
-                        pressure=result.pressure, delta_phi=result.packing.phi - phi_j,
-                        minimization=result, params=params, history=relax.history)
+            relax, best, phi_j, pressure, pressure_rtol, ftol, k, max_iterations - iterations
+        )
+    result = make_result(
+        final,
+        raw,
+        method=method,
+        potential=potential,
+        k=k,
+        ftol=stop.ftol,
+        force_tol=0.0,
+        max_steps=max_steps,
+    )
+    params = {
+        "n": n,
+        "seed": seed,
+        "pressure": pressure,
+        "delta_phi": delta_phi,
+        "phi_start": phi_start,
+        "dphi_start": dphi_start,
+        "phi_tol": phi_tol,
+        "pressure_rtol": pressure_rtol,
+        "method": method,
+        "ftol_asked": ftol,
+        "ftol": final_ftol,
+        "bisect_ftol": BISECT_FTOL,
+        "energy_floor": ENERGY_FLOOR,
+        "max_steps": max_steps,
+        "bisect_max_steps": bisect_max_steps,
+        "skin": skin,
+        "potential": potential,
+        "k": k,
+        "minimisations": len(relax.history) + 1,
+    }
+    return JammedResult(
+        packing=result.packing,
+        phi_j=phi_j,
+        phi_j_bracket=(phi_lo, phi_hi),
+        pressure=result.pressure,
+        delta_phi=result.packing.phi - phi_j,
+        minimization=result,
+        params=params,
+        history=relax.history,
+    )
 
 
 def _final(relax: _Relaxer, p: Packing, ftol: float, k: float, scale: float):
