@@ -1,0 +1,240 @@
+"""The speed / accuracy trade (issue 7): wall time against the error of the observables.
+
+Part 1 (protocol (i) at N = 16,384): C2, C6, C10 (fcc 16^3, a fraction 0.012, 0.06, 0.18
+removed with default_rng(seed), back to phi = 0.742) and A1 (random_packing(16384, 0.742,
+seed)); each minimised by FIRE, CG and L-BFGS from the same start to a max net force
+force_tol = 1e-4 .. 1e-13 (absolute, k d0; as the core benchmark's "max net force of 1e-13").
+The relative ftol = force_tol / <F> is recorded too: at phi = 0.742, <F> ~ 1.4e-3, so the
+sweep spans relative 7e-2 .. 7e-11; a relative ftol of 1e-13 is below the round-off floor
+(~2 eps L / <F> ~ 4e-12 at N = 16,384) and is never met. The error of each run is measured
+against the tightest run (force_tol = 1e-13) of the same method: z (backbone), number of backbone contacts, P(f) (Kolmogorov-Smirnov distance of
+f = F / <F> over backbone contacts), pressure, energy. The lowest-mode column stays empty
+(None) until the modes branch provides a lowest frequency; the integrator fills it then.
+Then the neighbour-list skin is swept at the default ftol.
+
+Part 2 (N = 2,000): A2 (phi = 0.64, near jamming) and A1 (phi = 0.742): FIRE with a few
+parameter settings, CG and L-BFGS with a few memories, time to the default ftol.
+
+Run: python benchmarks/benchmark_tradeoffs.py [--quick] [--part 1|2|all]. Writes
+benchmarks/out/tradeoffs.json and prints markdown tables for docs/tradeoffs.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+import forcehet as fh
+from _configs import vacancy_config
+
+FTOLS = [1e-4, 1e-6, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13]  # force_tol, k d0
+METHODS = ("fire", "cg", "lbfgs")
+LABELS = {"C2": 0.012, "C6": 0.06, "C10": 0.18}
+SKINS = [0.02, 0.05, 0.1, 0.2, 0.3, 0.5]
+
+
+def configuration(label: str, cells: int, seed: int) -> fh.Packing:
+    """Protocol (i) start for a C label, or A1 / A2 (random centres)."""
+    if label in LABELS:
+        return vacancy_config(cells, LABELS[label], seed=seed)
+    phi = {"A1": 0.742, "A2": 0.64}[label]
+    return fh.random_packing(4 * cells**3, phi, seed)
+
+
+def ks_distance(a: np.ndarray, b: np.ndarray) -> float:
+    """Two-sample Kolmogorov-Smirnov distance sup |F_a - F_b| (empirical CDFs)."""
+    a, b = np.sort(a), np.sort(b)
+    grid = np.concatenate([a, b])
+    fa = np.searchsorted(a, grid, side="right") / a.size
+    fb = np.searchsorted(b, grid, side="right") / b.size
+    return float(np.max(np.abs(fa - fb)))
+
+
+def lowest_mode(p: fh.Packing):
+    """Lowest nonzero frequency once the modes branch provides it; None until then."""
+    try:
+        from forcehet import modes  # noqa: PLC0415 (optional, lands with the modes branch)
+    except ImportError:
+        return None
+    fn = getattr(modes, "lowest_frequency", None)
+    return None if fn is None else float(fn(p))
+
+
+def observe(res) -> dict:
+    c = fh.contacts(res.packing)
+    b = c.backbone
+    f = c.force[b]
+    return {
+        "wall_time": res.wall_time,
+        "steps": res.steps,
+        "evaluations": res.evaluations,
+        "converged": res.converged,
+        "z": c.z_mean,
+        "contacts": int(np.count_nonzero(b)),
+        "rattler_fraction": c.rattler_fraction,
+        "pressure": res.pressure,
+        "energy": res.energy,
+        "small_overlaps": res.small_overlaps,
+        "lowest_mode": lowest_mode(res.packing),
+        "_f": f / f.mean() if f.size else f,
+    }
+
+
+def errors(run: dict, ref: dict) -> dict:
+    def rel(key):
+        return abs(run[key] - ref[key]) / abs(ref[key]) if ref[key] else abs(run[key])
+
+    out = {
+        "err_z": rel("z"),
+        "err_contacts": abs(run["contacts"] - ref["contacts"]),
+        "ks_pf": ks_distance(run["_f"], ref["_f"]) if run["_f"].size else 1.0,
+        "err_pressure": rel("pressure"),
+        "err_energy": rel("energy"),
+        "err_lowest_mode": None,
+    }
+    if run["lowest_mode"] is not None and ref["lowest_mode"]:
+        out["err_lowest_mode"] = abs(run["lowest_mode"] / ref["lowest_mode"] - 1.0)
+    return out
+
+
+def minimise(p, method, force_tol, max_steps, **kw):
+    """Minimise to max |F_i| <= force_tol (absolute), or to the default relative ftol when
+    force_tol is None."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", fh.ConvergenceWarning)
+        if force_tol is None:
+            return fh.minimize(p, method=method, max_steps=max_steps, **kw)
+        return fh.minimize(p, method=method, force_tol=force_tol, max_steps=max_steps, **kw)
+
+
+def knee(rows, ks=1e-3, pressure=1e-6, energy=1e-9):
+    """Loosest force_tol at which the run, and every tighter one, has the backbone contact
+    count exact, P(f) within KS distance `ks`, pressure and energy within the relative errors
+    given, all against the tightest run."""
+    ok = None
+    for r in sorted(rows, key=lambda r: r["ftol"]):  # tight to loose
+        good = (r["err_contacts"] == 0 and r["ks_pf"] <= ks and r["err_pressure"] <= pressure
+                and r["err_energy"] <= energy)
+        if not good:
+            break
+        ok = r["ftol"]
+    return ok
+
+
+def part1(cells, labels, methods, ftols, seed, max_steps):
+    out = {"sweep": [], "skin": [], "knees": {}}
+    for label in labels:
+        p = configuration(label, cells, seed)
+        for method in methods:
+            runs = {}
+            for ftol in sorted(ftols):  # tightest first: it is the reference
+                res = minimise(p, method, ftol, max_steps)
+                runs[ftol] = observe(res)
+                runs[ftol]["relative_ftol"] = ftol / res.mean_contact_force
+                print(f"{label} {method} ftol={ftol:g} t={runs[ftol]['wall_time']:.2f}s", flush=True)
+            ref = runs[min(ftols)]
+            rows = []
+            for ftol, run in runs.items():
+                row = {"label": label, "n": p.n, "method": method, "force_tol": ftol,
+                       "ftol": ftol}
+                row.update({k: v for k, v in run.items() if not k.startswith("_")})
+                row.update(errors(run, ref))
+                rows.append(row)
+            out["sweep"].extend(rows)
+            out["knees"][f"{label}/{method}"] = knee(rows)
+        for skin in SKINS:  # the skin at the default tolerance, CG
+            res = minimise(p, "cg", None, max_steps, skin=skin)
+            out["skin"].append({"label": label, "skin": skin, "wall_time": res.wall_time,
+                                "list_builds": res.list_builds, "evaluations": res.evaluations,
+                                "energy": res.energy, "converged": res.converged})
+            print(f"{label} skin={skin} t={res.wall_time:.2f}s", flush=True)
+    return out
+
+
+VARIANTS = [
+    ("fire", "fire default", {}),
+    ("fire", "fire dt_max=1", {"fire": {"dt_max": 1.0}}),
+    ("fire", "fire dt_max=0.25", {"fire": {"dt_max": 0.25}}),
+    ("fire", "fire n_delay=5 alpha=0.1", {"fire": {"n_delay": 5, "alpha_start": 0.1}}),
+    ("cg", "cg default", {}),
+    ("cg", "cg line_tol=0.3", {"cg": {"line_tol": 0.3}}),
+    ("lbfgs", "lbfgs m=5", {"lbfgs": {"memory": 5}}),
+    ("lbfgs", "lbfgs m=10", {}),
+    ("lbfgs", "lbfgs m=20", {"lbfgs": {"memory": 20}}),
+]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--quick", action="store_true", help="N = 2,048 / 500 and fewer ftols")
+    ap.add_argument("--part", default="all", choices=["1", "2", "all"])
+    ap.add_argument("--labels", default="C2,C6,C10,A1")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "tradeoffs.json"))
+    args = ap.parse_args()
+    out = {"forcehet": fh.__version__, "load_average_start": os.getloadavg(),
+           "cpu_count": os.cpu_count(), "started": time.strftime("%Y-%m-%d %H:%M:%S")}
+    if args.part in ("1", "all"):
+        cells = 8 if args.quick else 16
+        ftols = FTOLS[::2] if args.quick else FTOLS
+        out["part1"] = part1(cells, args.labels.split(","), METHODS, ftols, args.seed, 300_000)
+    if args.part in ("2", "all"):
+        out["part2"] = part2(500 if args.quick else 2000, [args.seed, args.seed + 1],
+                               fh.DEFAULT_FTOL, 400_000)
+    out["load_average_end"] = os.getloadavg()
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(json.dumps(out, indent=1, default=float))
+    print_tables(out)
+
+
+def part2(n, seeds, ftol, max_steps):
+    rows = []
+    for label, phi in (("A2", 0.64), ("A1", 0.742)):
+        for seed in seeds:
+            p = fh.random_packing(n, phi, seed)
+            for method, name, kw in VARIANTS:
+                res = minimise(p, method, None, max_steps, **kw)
+                rows.append({"label": label, "n": p.n, "seed": seed, "variant": name,
+                             "wall_time": res.wall_time, "steps": res.steps,
+                             "evaluations": res.evaluations, "converged": res.converged,
+                             "energy": res.energy, "pressure": res.pressure,
+                             "z": fh.contacts(res.packing).z_mean})
+                print(f"{label} seed={seed} {name}: {res.wall_time:.2f}s {res.steps} steps "
+                      f"conv={res.converged}", flush=True)
+    return rows
+
+
+def print_tables(out):
+    if "part1" in out:
+        print("\n| config | method | force_tol | rel. ftol | time (s) | evals | err z | d contacts | KS P(f) "
+              "| err p | err E | err omega_min |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+        for r in out["part1"]["sweep"]:
+            lm = "n/a" if r["err_lowest_mode"] is None else f"{r['err_lowest_mode']:.1e}"
+            print(f"| {r['label']} | {r['method']} | {r['ftol']:.0e} | {r['relative_ftol']:.0e} "
+                  f"| {r['wall_time']:.2f} "
+                  f"| {r['evaluations']} | {r['err_z']:.1e} | {r['err_contacts']} "
+                  f"| {r['ks_pf']:.1e} | {r['err_pressure']:.1e} | {r['err_energy']:.1e} "
+                  f"| {lm} |")
+        print("\nknees:", json.dumps(out["part1"]["knees"]))
+        print("\n| config | skin | time (s) | list builds | evals |")
+        print("|---|---|---|---|---|")
+        for r in out["part1"]["skin"]:
+            print(f"| {r['label']} | {r['skin']} | {r['wall_time']:.2f} | {r['list_builds']} "
+                  f"| {r['evaluations']} |")
+    if "part2" in out:
+        print("\n| config | seed | variant | time (s) | steps | evals | converged | z |")
+        print("|---|---|---|---|---|---|---|---|")
+        for r in out["part2"]:
+            print(f"| {r['label']} | {r['seed']} | {r['variant']} | {r['wall_time']:.2f} "
+                  f"| {r['steps']} | {r['evaluations']} | {r['converged']} | {r['z']:.3f} |")
+
+
+if __name__ == "__main__":
+    main()
