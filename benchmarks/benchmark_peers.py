@@ -54,7 +54,7 @@ def _load_lammps():
     for lib in Path(sys.prefix, "lib").glob("libmpi.so.12*"):
         ctypes.CDLL(str(lib), mode=ctypes.RTLD_GLOBAL)
         break
-    from lammps import lammps  # noqa: PLC0415 (optional peer)
+    from lammps import lammps
 
     return lammps
 
@@ -116,9 +116,11 @@ class Lammps:
         self.lmp.command(f"min_style {style}")
         if style == "fire":  # forcehet's FIRE 2.0 parameters (minimize.hpp FireParams)
             self.lmp.command("timestep 0.1")
-            self.lmp.command("min_modify norm max integrator eulerimplicit tmax 5.0 tmin 0.02 "
-                             "delaystep 20 dtgrow 1.1 dtshrink 0.5 alpha0 0.25 "
-                             "alphashrink 0.99 halfstepback yes initialdelay yes")
+            self.lmp.command(
+                "min_modify norm max integrator eulerimplicit tmax 5.0 tmin 0.02 "
+                "delaystep 20 dtgrow 1.1 dtshrink 0.5 alpha0 0.25 "
+                "alphashrink 0.99 halfstepback yes initialdelay yes"
+            )
         else:
             self.lmp.command("min_modify norm max")
         Path(self.log).write_text("")
@@ -147,8 +149,7 @@ def run_lammps(p, force_tol, out):
     e_fh2, e_lmp2 = fh.energy(relaxed), lmp.energy(relaxed.positions)
     out["energy_agreement"] = {
         "start": {"forcehet": e_fh, "lammps": e_lmp, "relative": abs(e_fh - e_lmp) / e_fh},
-        "minimum": {"forcehet": e_fh2, "lammps": e_lmp2,
-                    "relative": abs(e_fh2 - e_lmp2) / e_fh2},
+        "minimum": {"forcehet": e_fh2, "lammps": e_lmp2, "relative": abs(e_fh2 - e_lmp2) / e_fh2},
     }
     for style in ("fire", "cg"):
         r = lmp.minimize(style, force_tol)
@@ -161,22 +162,26 @@ def run_lammps(p, force_tol, out):
 
 # ----------------------------------------------------------------------------- jax-md
 def run_jax(p, force_tol, out, max_steps):
-    import jax  # noqa: PLC0415 (optional peer)
+    import jax
 
     jax.config.update("jax_enable_x64", True)
     jax.config.update("jax_platforms", "cpu")
-    import jax.numpy as jnp  # noqa: PLC0415
-    from jax_md import energy, minimize, space  # noqa: PLC0415
+    import jax.numpy as jnp
+    from jax_md import energy, minimize, space
 
     box = jnp.asarray(p.box)
     disp, shift = space.periodic(box)
     neighbor_fn, energy_fn = energy.soft_sphere_neighbor_list(
-        disp, box, sigma=1.0, epsilon=2.0, alpha=2.0, dr_threshold=0.1)
+        disp, box, sigma=1.0, epsilon=2.0, alpha=2.0, dr_threshold=0.1
+    )
     x0 = jnp.asarray(np.mod(p.positions, p.box))
     nbrs = neighbor_fn.allocate(x0)
     e_jax = float(energy_fn(x0, nbrs))
-    out["jax_energy_start"] = {"jax_md": e_jax, "forcehet": fh.energy(p),
-                               "relative": abs(e_jax - fh.energy(p)) / fh.energy(p)}
+    out["jax_energy_start"] = {
+        "jax_md": e_jax,
+        "forcehet": fh.energy(p),
+        "relative": abs(e_jax - fh.energy(p)) / fh.energy(p),
+    }
     init_fn, apply_fn = minimize.fire_descent(energy_fn, shift, dt_start=0.1, dt_max=0.5)
 
     def fmax(force):
@@ -206,8 +211,11 @@ def run_jax(p, force_tol, out, max_steps):
     x = np.asarray(state.position)
     f = fh.forces(p.with_positions(x))
     out["jax_fire"] = {
-        "wall_time": wall, "compile_time": compile_time, "steps": int(steps),
-        "evaluations": int(steps) + 1, "overflow": bool(nbrs2.did_buffer_overflow),
+        "wall_time": wall,
+        "compile_time": compile_time,
+        "steps": int(steps),
+        "evaluations": int(steps) + 1,
+        "overflow": bool(nbrs2.did_buffer_overflow),
         "energy": float(energy_fn(state.position, nbrs2)),
         "fmax_forcehet": float(np.linalg.norm(f, axis=1).max()),
         "converged": float(fmax(state.force)) <= force_tol,
@@ -225,15 +233,28 @@ def main():
     ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "peers.json"))
     args = ap.parse_args()
     p = vacancy_config(8 if args.quick else 16, 0.06, seed=0)
-    out = {"n": p.n, "force_tol": args.force_tol, "load_average_start": os.getloadavg(),
-           "versions": {"forcehet": fh.__version__, "lammps": _version("lammps"),
-                        "jax": _version("jax"), "jax-md": _version("jax-md"),
-                        "numpy": np.__version__}}
+    out = {
+        "n": p.n,
+        "force_tol": args.force_tol,
+        "load_average_start": os.getloadavg(),
+        "versions": {
+            "forcehet": fh.__version__,
+            "lammps": _version("lammps"),
+            "jax": _version("jax"),
+            "jax-md": _version("jax-md"),
+            "numpy": np.__version__,
+        },
+    }
     for method in ("fire", "cg", "lbfgs"):
         r = fh.minimize(p, method, force_tol=args.force_tol)
-        out[f"forcehet_{method}"] = {"wall_time": r.wall_time, "steps": r.steps,
-                                     "evaluations": r.evaluations, "energy": r.energy,
-                                     "converged": r.converged, "max_force": r.max_force}
+        out[f"forcehet_{method}"] = {
+            "wall_time": r.wall_time,
+            "steps": r.steps,
+            "evaluations": r.evaluations,
+            "energy": r.energy,
+            "converged": r.converged,
+            "max_force": r.max_force,
+        }
         print(f"forcehet {method}: {out[f'forcehet_{method}']}", flush=True)
     if not args.skip_lammps:
         try:
@@ -246,8 +267,11 @@ def main():
         except ImportError as exc:
             out["jax_error"] = repr(exc)
     ratios = {}
-    for peer, ours in (("lammps_fire", "forcehet_fire"), ("lammps_cg", "forcehet_cg"),
-                       ("jax_fire", "forcehet_fire")):
+    for peer, ours in (
+        ("lammps_fire", "forcehet_fire"),
+        ("lammps_cg", "forcehet_cg"),
+        ("jax_fire", "forcehet_fire"),
+    ):
         if peer in out:
             ratios[f"{peer} / {ours}"] = out[peer]["wall_time"] / out[ours]["wall_time"]
             if out[peer].get("evaluations"):

@@ -57,8 +57,13 @@ def main():
     for cells in CELLS[:4] if args.quick else CELLS:
         repeats = max(5, int(2e6 / (4 * cells**3)))
         code = CHILD.format(bench=bench, cells=cells, repeats=repeats, method=args.method)
-        done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                              check=True, env=os.environ.copy())
+        done = subprocess.run(
+            [sys.executable, "-c", code],
+            capture_output=True,
+            text=True,
+            check=True,
+            env=os.environ.copy(),
+        )
         row = json.loads(done.stdout.strip().splitlines()[-1])
         row["minimize_per_particle_us"] = 1e6 * row["minimize_wall"] / row["n"]
         row["evaluation_per_particle_ns"] = 1e9 * row["seconds_per_evaluation"] / row["n"]
@@ -67,15 +72,19 @@ def main():
     out = {"method": args.method, "load_average": os.getloadavg(), "rows": rows}
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(out, indent=1))
-    print("\n| N | pairs | ns/pair | eval (ms) | eval/N (ns) | min (s) | steps | evals "
-          "| min/N (us) | peak MB | bytes/particle |")
+    print(
+        "\n| N | pairs | ns/pair | eval (ms) | eval/N (ns) | min (s) | steps | evals "
+        "| min/N (us) | peak MB | bytes/particle |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['n']} | {r['pairs']} | {r['ns_per_pair']:.2f} "
-              f"| {1e3 * r['seconds_per_evaluation']:.3f} | {r['evaluation_per_particle_ns']:.1f} "
-              f"| {r['minimize_wall']:.2f} | {r['steps']} | {r['evaluations']} "
-              f"| {r['minimize_per_particle_us']:.2f} | {r['peak_bytes'] / 2**20:.0f} "
-              f"| {r['bytes_per_particle']:.0f} |")
+        print(
+            f"| {r['n']} | {r['pairs']} | {r['ns_per_pair']:.2f} "
+            f"| {1e3 * r['seconds_per_evaluation']:.3f} | {r['evaluation_per_particle_ns']:.1f} "
+            f"| {r['minimize_wall']:.2f} | {r['steps']} | {r['evaluations']} "
+            f"| {r['minimize_per_particle_us']:.2f} | {r['peak_bytes'] / 2**20:.0f} "
+            f"| {r['bytes_per_particle']:.0f} |"
+        )
 
 
 if __name__ == "__main__":

@@ -7,8 +7,9 @@ force_tol = 1e-4 .. 1e-13 (absolute, k d0; as the core benchmark's "max net forc
 The relative ftol = force_tol / <F> is recorded too: at phi = 0.742, <F> ~ 1.4e-3, so the
 sweep spans relative 7e-2 .. 7e-11; a relative ftol of 1e-13 is below the round-off floor
 (~2 eps L / <F> ~ 4e-12 at N = 16,384) and is never met. The error of each run is measured
-against the tightest run (force_tol = 1e-13) of the same method: z (backbone), number of backbone contacts, P(f) (Kolmogorov-Smirnov distance of
-f = F / <F> over backbone contacts), pressure, energy. The lowest-mode column stays empty
+against the tightest run (force_tol = 1e-13) of the same method: z (backbone), number of
+backbone contacts, P(f) (Kolmogorov-Smirnov distance of f = F / <F> over backbone
+contacts), pressure, energy. The lowest-mode column stays empty
 (None) until the modes branch provides a lowest frequency; the integrator fills it then.
 Then the neighbour-list skin is swept at the default ftol.
 
@@ -59,7 +60,7 @@ def ks_distance(a: np.ndarray, b: np.ndarray) -> float:
 def lowest_mode(p: fh.Packing):
     """Lowest nonzero frequency once the modes branch provides it; None until then."""
     try:
-        from forcehet import modes  # noqa: PLC0415 (optional, lands with the modes branch)
+        from forcehet import modes
     except ImportError:
         return None
     fn = getattr(modes, "lowest_frequency", None)
@@ -119,8 +120,12 @@ def knee(rows, ks=1e-3, pressure=1e-6, energy=1e-9):
     given, all against the tightest run."""
     ok = None
     for r in sorted(rows, key=lambda r: r["ftol"]):  # tight to loose
-        good = (r["err_contacts"] == 0 and r["ks_pf"] <= ks and r["err_pressure"] <= pressure
-                and r["err_energy"] <= energy)
+        good = (
+            r["err_contacts"] == 0
+            and r["ks_pf"] <= ks
+            and r["err_pressure"] <= pressure
+            and r["err_energy"] <= energy
+        )
         if not good:
             break
         ok = r["ftol"]
@@ -137,12 +142,13 @@ def part1(cells, labels, methods, ftols, seed, max_steps):
                 res = minimise(p, method, ftol, max_steps)
                 runs[ftol] = observe(res)
                 runs[ftol]["relative_ftol"] = ftol / res.mean_contact_force
-                print(f"{label} {method} ftol={ftol:g} t={runs[ftol]['wall_time']:.2f}s", flush=True)
+                print(
+                    f"{label} {method} ftol={ftol:g} t={runs[ftol]['wall_time']:.2f}s", flush=True
+                )
             ref = runs[min(ftols)]
             rows = []
             for ftol, run in runs.items():
-                row = {"label": label, "n": p.n, "method": method, "force_tol": ftol,
-                       "ftol": ftol}
+                row = {"label": label, "n": p.n, "method": method, "force_tol": ftol, "ftol": ftol}
                 row.update({k: v for k, v in run.items() if not k.startswith("_")})
                 row.update(errors(run, ref))
                 rows.append(row)
@@ -150,9 +156,17 @@ def part1(cells, labels, methods, ftols, seed, max_steps):
             out["knees"][f"{label}/{method}"] = knee(rows)
         for skin in SKINS:  # the skin at the default tolerance, CG
             res = minimise(p, "cg", None, max_steps, skin=skin)
-            out["skin"].append({"label": label, "skin": skin, "wall_time": res.wall_time,
-                                "list_builds": res.list_builds, "evaluations": res.evaluations,
-                                "energy": res.energy, "converged": res.converged})
+            out["skin"].append(
+                {
+                    "label": label,
+                    "skin": skin,
+                    "wall_time": res.wall_time,
+                    "list_builds": res.list_builds,
+                    "evaluations": res.evaluations,
+                    "energy": res.energy,
+                    "converged": res.converged,
+                }
+            )
             print(f"{label} skin={skin} t={res.wall_time:.2f}s", flush=True)
     return out
 
@@ -178,15 +192,20 @@ def main():
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "tradeoffs.json"))
     args = ap.parse_args()
-    out = {"forcehet": fh.__version__, "load_average_start": os.getloadavg(),
-           "cpu_count": os.cpu_count(), "started": time.strftime("%Y-%m-%d %H:%M:%S")}
+    out = {
+        "forcehet": fh.__version__,
+        "load_average_start": os.getloadavg(),
+        "cpu_count": os.cpu_count(),
+        "started": time.strftime("%Y-%m-%d %H:%M:%S"),
+    }
     if args.part in ("1", "all"):
         cells = 8 if args.quick else 16
         ftols = FTOLS[::2] if args.quick else FTOLS
         out["part1"] = part1(cells, args.labels.split(","), METHODS, ftols, args.seed, 300_000)
     if args.part in ("2", "all"):
-        out["part2"] = part2(500 if args.quick else 2000, [args.seed, args.seed + 1],
-                               fh.DEFAULT_FTOL, 400_000)
+        out["part2"] = part2(
+            500 if args.quick else 2000, [args.seed, args.seed + 1], fh.DEFAULT_FTOL, 400_000
+        )
     out["load_average_end"] = os.getloadavg()
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(out, indent=1, default=float))
@@ -200,40 +219,61 @@ def part2(n, seeds, ftol, max_steps):
             p = fh.random_packing(n, phi, seed)
             for method, name, kw in VARIANTS:
                 res = minimise(p, method, None, max_steps, **kw)
-                rows.append({"label": label, "n": p.n, "seed": seed, "variant": name,
-                             "wall_time": res.wall_time, "steps": res.steps,
-                             "evaluations": res.evaluations, "converged": res.converged,
-                             "energy": res.energy, "pressure": res.pressure,
-                             "z": fh.contacts(res.packing).z_mean})
-                print(f"{label} seed={seed} {name}: {res.wall_time:.2f}s {res.steps} steps "
-                      f"conv={res.converged}", flush=True)
+                rows.append(
+                    {
+                        "label": label,
+                        "n": p.n,
+                        "seed": seed,
+                        "variant": name,
+                        "wall_time": res.wall_time,
+                        "steps": res.steps,
+                        "evaluations": res.evaluations,
+                        "converged": res.converged,
+                        "energy": res.energy,
+                        "pressure": res.pressure,
+                        "z": fh.contacts(res.packing).z_mean,
+                    }
+                )
+                print(
+                    f"{label} seed={seed} {name}: {res.wall_time:.2f}s {res.steps} steps "
+                    f"conv={res.converged}",
+                    flush=True,
+                )
     return rows
 
 
 def print_tables(out):
     if "part1" in out:
-        print("\n| config | method | force_tol | rel. ftol | time (s) | evals | err z | d contacts | KS P(f) "
-              "| err p | err E | err omega_min |")
+        print(
+            "\n| config | method | force_tol | rel. ftol | time (s) | evals | err z "
+            "| d contacts | KS P(f) | err p | err E | err omega_min |"
+        )
         print("|---|---|---|---|---|---|---|---|---|---|---|---|")
         for r in out["part1"]["sweep"]:
             lm = "n/a" if r["err_lowest_mode"] is None else f"{r['err_lowest_mode']:.1e}"
-            print(f"| {r['label']} | {r['method']} | {r['ftol']:.0e} | {r['relative_ftol']:.0e} "
-                  f"| {r['wall_time']:.2f} "
-                  f"| {r['evaluations']} | {r['err_z']:.1e} | {r['err_contacts']} "
-                  f"| {r['ks_pf']:.1e} | {r['err_pressure']:.1e} | {r['err_energy']:.1e} "
-                  f"| {lm} |")
+            print(
+                f"| {r['label']} | {r['method']} | {r['ftol']:.0e} | {r['relative_ftol']:.0e} "
+                f"| {r['wall_time']:.2f} "
+                f"| {r['evaluations']} | {r['err_z']:.1e} | {r['err_contacts']} "
+                f"| {r['ks_pf']:.1e} | {r['err_pressure']:.1e} | {r['err_energy']:.1e} "
+                f"| {lm} |"
+            )
         print("\nknees:", json.dumps(out["part1"]["knees"]))
         print("\n| config | skin | time (s) | list builds | evals |")
         print("|---|---|---|---|---|")
         for r in out["part1"]["skin"]:
-            print(f"| {r['label']} | {r['skin']} | {r['wall_time']:.2f} | {r['list_builds']} "
-                  f"| {r['evaluations']} |")
+            print(
+                f"| {r['label']} | {r['skin']} | {r['wall_time']:.2f} | {r['list_builds']} "
+                f"| {r['evaluations']} |"
+            )
     if "part2" in out:
         print("\n| config | seed | variant | time (s) | steps | evals | converged | z |")
         print("|---|---|---|---|---|---|---|---|")
         for r in out["part2"]:
-            print(f"| {r['label']} | {r['seed']} | {r['variant']} | {r['wall_time']:.2f} "
-                  f"| {r['steps']} | {r['evaluations']} | {r['converged']} | {r['z']:.3f} |")
+            print(
+                f"| {r['label']} | {r['seed']} | {r['variant']} | {r['wall_time']:.2f} "
+                f"| {r['steps']} | {r['evaluations']} | {r['converged']} | {r['z']:.3f} |"
+            )
 
 
 if __name__ == "__main__":

@@ -24,17 +24,16 @@
 namespace forcehet {
 
 struct LbfgsParams {
-  long memory = 10;            ///< (s, y) pairs kept
-  double max_move = 0.05;      ///< largest displacement of any particle in one step, units d0
-  double initial_step = 0.02;  ///< first step x += initial_step F (units 1/k) with no memory
-  double energy_slack = 1e-12; ///< accept a step if E_new <= E_old + energy_slack |E_old|
-  long max_backtracks = 30;    ///< halvings of a rejected step before giving up ("stalled")
+  long memory = 10;             ///< (s, y) pairs kept
+  double max_move = 0.05;       ///< largest displacement of any particle in one step, units d0
+  double initial_step = 0.02;   ///< first step x += initial_step F (units 1/k) with no memory
+  double energy_slack = 1e-12;  ///< accept a step if E_new <= E_old + energy_slack |E_old|
+  long max_backtracks = 30;     ///< halvings of a rejected step before giving up ("stalled")
 
   void validate() const {
     require(memory >= 1 && memory <= 1000, "lbfgs: memory must be in [1, 1000]");
     require(std::isfinite(max_move) && max_move > 0.0, "lbfgs: max_move must be > 0");
-    require(std::isfinite(initial_step) && initial_step > 0.0,
-            "lbfgs: initial_step must be > 0");
+    require(std::isfinite(initial_step) && initial_step > 0.0, "lbfgs: initial_step must be > 0");
     require(std::isfinite(energy_slack) && energy_slack >= 0.0 && energy_slack < 1e-3,
             "lbfgs: energy_slack must be in [0, 1e-3)");
     require(max_backtracks >= 1, "lbfgs: max_backtracks must be >= 1");
@@ -50,8 +49,8 @@ inline double dot(const Positions& a, const Positions& b) {
 /// Ring buffer of (s, y, 1 / s.y) with the two-loop recursion d = H f (f = -gradient).
 class LbfgsMemory {
  public:
-  LbfgsMemory(long m, int n) : s_(m, Positions(n, 3)), y_(m, Positions(n, 3)), rho_(m, 0.0),
-                               alpha_(m, 0.0) {}
+  LbfgsMemory(long m, int n)
+      : s_(m, Positions(n, 3)), y_(m, Positions(n, 3)), rho_(m, 0.0), alpha_(m, 0.0) {}
 
   void clear() { size_ = 0; }
   long size() const { return size_; }
