@@ -34,7 +34,12 @@ import numpy as np
 import forcehet as fh
 from _configs import vacancy_config
 
-FTOLS = [1e-4, 1e-6, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13]  # force_tol, k d0
+FTOLS = [1e-4, 1e-6, 1e-8, 1e-10, 1e-11, 1e-12, 1e-13]  # force_tol, k d0
+#: Step limits per method in the sweep: a run that hits one is recorded as not converged.
+SWEEP_STEPS = {"fire": 60_000, "cg": 20_000, "lbfgs": 20_000}
+#: Tighter limits (--short-steps), for a loaded machine: a run that needs more is slower than
+#: any converged one anyway, and is recorded as not converged.
+SHORT_STEPS = {"fire": 15_000, "cg": 5_000, "lbfgs": 5_000}
 METHODS = ("fire", "cg", "lbfgs")
 LABELS = {"C2": 0.012, "C6": 0.06, "C10": 0.18}
 SKINS = [0.02, 0.05, 0.1, 0.2, 0.3, 0.5]
@@ -132,25 +137,28 @@ def knee(rows, ks=1e-3, pressure=1e-6, energy=1e-9):
     return ok
 
 
-def part1(cells, labels, methods, ftols, seed, max_steps):
+def part1(cells, labels, methods, ftols, seed, max_steps, save):
     out = {"sweep": [], "skin": [], "knees": {}}
     for label in labels:
         p = configuration(label, cells, seed)
         for method in methods:
             runs = {}
             for ftol in sorted(ftols):  # tightest first: it is the reference
-                res = minimise(p, method, ftol, max_steps)
+                res = minimise(p, method, ftol, min(max_steps, SWEEP_STEPS[method]))
                 runs[ftol] = observe(res)
                 runs[ftol]["relative_ftol"] = ftol / res.mean_contact_force
                 print(
                     f"{label} {method} ftol={ftol:g} t={runs[ftol]['wall_time']:.2f}s", flush=True
                 )
-            ref = runs[min(ftols)]
+            # Reference: the tightest run that converged (round-off may forbid 1e-13).
+            done = [t for t in runs if runs[t]["converged"]]
+            ref = runs[min(done)] if done else runs[min(ftols)]
             rows = []
             for ftol, run in runs.items():
                 row = {"label": label, "n": p.n, "method": method, "force_tol": ftol, "ftol": ftol}
                 row.update({k: v for k, v in run.items() if not k.startswith("_")})
                 row.update(errors(run, ref))
+                row["reference_force_tol"] = min(done) if done else None
                 rows.append(row)
             out["sweep"].extend(rows)
             out["knees"][f"{label}/{method}"] = knee(rows)
@@ -168,6 +176,7 @@ def part1(cells, labels, methods, ftols, seed, max_steps):
                 }
             )
             print(f"{label} skin={skin} t={res.wall_time:.2f}s", flush=True)
+        save(out)
     return out
 
 
@@ -190,6 +199,10 @@ def main():
     ap.add_argument("--part", default="all", choices=["1", "2", "all"])
     ap.add_argument("--labels", default="C2,C6,C10,A1")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--ftols", default=None, help="comma-separated force_tol list (part 1)")
+    ap.add_argument("--seeds", type=int, default=1, help="realisations in part 2")
+    ap.add_argument("--short-steps", action="store_true", help="SHORT_STEPS limits, part 1")
+    ap.add_argument("--fire-steps", type=int, default=100_000, help="step limit, part 2")
     ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "tradeoffs.json"))
     args = ap.parse_args()
     out = {
@@ -198,17 +211,31 @@ def main():
         "cpu_count": os.cpu_count(),
         "started": time.strftime("%Y-%m-%d %H:%M:%S"),
     }
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+
+    def save(part1_so_far=None):
+        if part1_so_far is not None:
+            out["part1"] = part1_so_far
+        out["load_average_end"] = os.getloadavg()
+        Path(args.out).write_text(json.dumps(out, indent=1, default=float))
+
     if args.part in ("1", "all"):
         cells = 8 if args.quick else 16
         ftols = FTOLS[::2] if args.quick else FTOLS
-        out["part1"] = part1(cells, args.labels.split(","), METHODS, ftols, args.seed, 300_000)
+        if args.ftols:
+            ftols = [float(t) for t in args.ftols.split(",")]
+        labels = args.labels.split(",")
+        if args.short_steps:
+            SWEEP_STEPS.update(SHORT_STEPS)
+        out["part1"] = part1(cells, labels, METHODS, ftols, args.seed, 300_000, save)
     if args.part in ("2", "all"):
         out["part2"] = part2(
-            500 if args.quick else 2000, [args.seed, args.seed + 1], fh.DEFAULT_FTOL, 400_000
+            500 if args.quick else 2000,
+            list(range(args.seed, args.seed + args.seeds)),
+            fh.DEFAULT_FTOL,
+            args.fire_steps,
         )
-    out["load_average_end"] = os.getloadavg()
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps(out, indent=1, default=float))
+    save()
     print_tables(out)
 
 
