@@ -4,9 +4,10 @@ Part 1 (protocol (i) at N = 16,384): C2, C6, C10 (fcc 16^3, a fraction 0.012, 0.
 removed with default_rng(seed), back to phi = 0.742) and A1 (random_packing(16384, 0.742,
 seed)); each minimised by FIRE, CG and L-BFGS from the same start to a max net force
 force_tol = 1e-4 .. 1e-13 (absolute, k d0; as the core benchmark's "max net force of 1e-13").
-The relative ftol = force_tol / <F> is recorded too: at phi = 0.742, <F> ~ 1.4e-3, so the
-sweep spans relative 7e-2 .. 7e-11; a relative ftol of 1e-13 is below the round-off floor
-(~2 eps L / <F> ~ 4e-12 at N = 16,384) and is never met. The error of each run is measured
+The relative ftol = force_tol / <F> is recorded too (<F> is 9e-3 for C2 and 4e-2 for C6
+after the compression back to phi = 0.742). A relative ftol far below the round-off floor
+2 eps L / <F> (forces carry ~eps L of round-off, L ~ 25 the box) cannot be met, which is why
+the sweep is in absolute force. The error of each run is measured
 against the tightest run (force_tol = 1e-13) of the same method: z (backbone), number of
 backbone contacts, P(f) (Kolmogorov-Smirnov distance of f = F / <F> over backbone
 contacts), pressure, energy. The lowest-mode column stays empty
@@ -201,6 +202,7 @@ def main():
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--ftols", default=None, help="comma-separated force_tol list (part 1)")
     ap.add_argument("--seeds", type=int, default=1, help="realisations in part 2")
+    ap.add_argument("--methods", default=",".join(METHODS), help="part 1 minimisers")
     ap.add_argument("--short-steps", action="store_true", help="SHORT_STEPS limits, part 1")
     ap.add_argument("--fire-steps", type=int, default=100_000, help="step limit, part 2")
     ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "tradeoffs.json"))
@@ -227,7 +229,8 @@ def main():
         labels = args.labels.split(",")
         if args.short_steps:
             SWEEP_STEPS.update(SHORT_STEPS)
-        out["part1"] = part1(cells, labels, METHODS, ftols, args.seed, 300_000, save)
+        methods = args.methods.split(",")
+        out["part1"] = part1(cells, labels, methods, ftols, args.seed, 300_000, save)
     if args.part in ("2", "all"):
         out["part2"] = part2(
             500 if args.quick else 2000,

@@ -2,7 +2,8 @@
 benchmark_tradeoffs.py): for each configuration, the error of each observable against
 wall time and against force evaluations, one curve per minimiser.
 
-Run: python benchmarks/plot_tradeoffs.py [json] [outdir]. Writes docs/figures/tradeoffs_*.png.
+Run: python benchmarks/plot_tradeoffs.py [json ...]. Every tradeoffs_part1*.json in
+benchmarks/out/ by default (their sweeps are merged). Writes docs/figures/tradeoffs_*.png.
 """
 
 from __future__ import annotations
@@ -27,10 +28,10 @@ FLOOR = 1e-17  # zero errors are drawn at this floor on the log axis
 
 
 def main():
-    src = Path(sys.argv[1]) if len(sys.argv) > 1 else HERE / "out" / "tradeoffs_part1.json"
-    outdir = Path(sys.argv[2]) if len(sys.argv) > 2 else HERE.parent / "docs" / "figures"
+    srcs = [Path(a) for a in sys.argv[1:]] or sorted((HERE / "out").glob("tradeoffs_part1*.json"))
+    outdir = HERE.parent / "docs" / "figures"
     outdir.mkdir(parents=True, exist_ok=True)
-    rows = json.loads(src.read_text())["part1"]["sweep"]
+    rows = [r for src in srcs for r in json.loads(src.read_text())["part1"]["sweep"]]
     labels = sorted(
         {r["label"] for r in rows}, key=lambda s: (s[0], int(s[1:]) if s[1:].isdigit() else 0)
     )
