@@ -4,10 +4,10 @@
 From uniformly random centres (forcehet.random_packing) the energy is minimised; the
 minimised packing is *jammed* when its energy per particle stays above a floor (it cannot
 relax its overlaps away) and *unjammed* when the overlaps relax to (almost) nothing. The
-packing fraction is then changed by a step dphi, compressing when unjammed and
-decompressing when jammed (affinely, from the last minimised state, as O'Hern et al. did),
-and dphi is halved at every change of direction. The bracket [phi_lo, phi_hi] (largest
-unjammed, smallest jammed phi seen) narrows to the jamming point phi_J of this protocol and
+packing fraction is changed affinely from the last minimised state, as O'Hern et al. did:
+by steps of dphi_start, compressing when unjammed and decompressing when jammed, until the
+state changes; from then on by bisection of the bracket [phi_lo, phi_hi] (largest unjammed,
+smallest jammed phi seen), which narrows to the jamming point phi_J of this protocol and
 seed. Finally the smallest jammed packing is compressed to the target (phi_J + delta_phi, or
 the phi where the pressure equals the target, found by bisection on p(phi), which is
 linear just above jamming for the harmonic potential) and minimised to a tight tolerance.
@@ -101,10 +101,9 @@ class _Relaxer:
         q = p.with_positions(raw["positions"])
         e_per = raw["energy"] / p.n
         pressure = float(np.trace(raw["virial"]) / (3.0 * p.volume))
-        jammed = bool(raw["converged"]) and e_per > ENERGY_FLOOR
-        if not raw["converged"] and raw["stopped_by"] not in ("interrupted",):
-            # max_steps or stalled: treat as jammed only if clearly overlapped; record it.
-            jammed = e_per > ENERGY_FLOOR
+        # Interrupted = the energy fell below the floor: unjammed. Otherwise (converged, or
+        # bisect_max_steps / stalled just above phi_J) the energy that is left decides.
+        jammed = raw["stopped_by"] != "interrupted" and e_per > ENERGY_FLOOR
         self.history.append(
             {
                 "phi": p.phi,
@@ -238,13 +237,12 @@ def jammed(
             phi_lo = max(phi_lo, p.phi)
     phi_j = 0.5 * (phi_lo + phi_hi)
 
-    final_ftol = ftol
     if delta_phi is not None:
         target = best.with_phi(phi_j + delta_phi)
-        raw, stop, final_ftol = _final(relax, target, ftol, k, delta_phi)
+        raw, stop, final_ftol = _final(relax, target, ftol, k)
         final = target
     else:
-        final, raw, stop, final_ftol, iterations = _pressure_target(
+        final, raw, stop, final_ftol = _pressure_target(
             relax, best, phi_j, pressure, pressure_rtol, ftol, k, max_iterations - iterations
         )
     result = make_result(
@@ -276,7 +274,7 @@ def jammed(
         "skin": skin,
         "potential": potential,
         "k": k,
-        "minimisations": len(relax.history) + 1,
+        "minimisations": len(relax.history) + 2,
     }
     return JammedResult(
         packing=result.packing,
@@ -290,7 +288,7 @@ def jammed(
     )
 
 
-def _final(relax: _Relaxer, p: Packing, ftol: float, k: float, scale: float):
+def _final(relax: _Relaxer, p: Packing, ftol: float, k: float):
     """Tight minimisation of p: a loose pass to learn <F>, then ftol raised to the round-off
     floor if needed. Returns (raw dict, StopCriteria, the ftol used)."""
     raw, _ = relax.raw(p, BISECT_FTOL, floor=False)
@@ -305,17 +303,17 @@ def _pressure_target(relax, best, phi_j, target, rtol, ftol, k, budget):
     """Find phi with p(phi) = target by the secant through (phi_j, 0) and the last state
     (p is linear in phi - phi_j just above jamming for the harmonic potential), safeguarded
     by bisection inside the bracket; then the final tight pass. Returns (packing, raw dict,
-    StopCriteria, ftol used, iterations)."""
+    StopCriteria, ftol used)."""
     lo, hi = phi_j, np.inf
     state = best
     phi = phi_j + 2.0 * target / k  # measured p ~ 0.8 k (phi - phi_j): a little above target
-    for it in range(max(budget, 2)):
+    for _ in range(max(budget, 2)):
         q, jammed_now, pres = relax.classify(state.with_phi(phi), BISECT_FTOL)
         if jammed_now and abs(pres / target - 1.0) <= 0.5 * rtol:
-            raw, stop, used = _final(relax, q, ftol, k, target)
+            raw, stop, used = _final(relax, q, ftol, k)
             pres_final = float(np.trace(raw["virial"]) / (3.0 * q.volume))
             if abs(pres_final / target - 1.0) <= rtol:
-                return q, raw, stop, used, it + 1
+                return q, raw, stop, used
         if pres > target:
             hi = min(hi, phi)
         else:
