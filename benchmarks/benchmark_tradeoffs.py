@@ -37,6 +37,8 @@ from _configs import vacancy_config
 
 FTOLS = [1e-4, 1e-6, 1e-8, 1e-10, 1e-11, 1e-12, 1e-13]  # force_tol, k d0
 #: Step limits per method in the sweep: a run that hits one is recorded as not converged.
+#: Compute the lowest mode of every run (--modes): one sparse shift-invert solve each.
+WITH_MODES = False
 SWEEP_STEPS = {"fire": 60_000, "cg": 20_000, "lbfgs": 20_000}
 #: Tighter limits (--short-steps), for a loaded machine: a run that needs more is slower than
 #: any converged one anyway, and is recorded as not converged.
@@ -64,13 +66,12 @@ def ks_distance(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def lowest_mode(p: fh.Packing):
-    """Lowest nonzero frequency once the modes branch provides it; None until then."""
-    try:
-        from forcehet import modes
-    except ImportError:
+    """Lowest nonzero frequency (forcehet.modes), when WITH_MODES is set; None otherwise."""
+    if not WITH_MODES:
         return None
-    fn = getattr(modes, "lowest_frequency", None)
-    return None if fn is None else float(fn(p))
+    from forcehet.modes import modes
+
+    return modes(p, k=1).lowest_frequency
 
 
 def observe(res) -> dict:
@@ -203,6 +204,7 @@ def main():
     ap.add_argument("--ftols", default=None, help="comma-separated force_tol list (part 1)")
     ap.add_argument("--seeds", type=int, default=1, help="realisations in part 2")
     ap.add_argument("--methods", default=",".join(METHODS), help="part 1 minimisers")
+    ap.add_argument("--modes", action="store_true", help="lowest mode of every run (part 1)")
     ap.add_argument("--short-steps", action="store_true", help="SHORT_STEPS limits, part 1")
     ap.add_argument("--fire-steps", type=int, default=100_000, help="step limit, part 2")
     ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "tradeoffs.json"))
@@ -227,6 +229,9 @@ def main():
         if args.ftols:
             ftols = [float(t) for t in args.ftols.split(",")]
         labels = args.labels.split(",")
+        if args.modes:
+            global WITH_MODES
+            WITH_MODES = True
         if args.short_steps:
             SWEEP_STEPS.update(SHORT_STEPS)
         methods = args.methods.split(",")

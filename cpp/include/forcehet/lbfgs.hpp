@@ -110,6 +110,7 @@ MinimizeResult minimize_lbfgs(FF& ff, PositionsRef x, const StopCriteria& stop,
   const double e_limit = detail::energy_limit(ev.energy, n);
   detail::check_finite(ev, e_limit, 0);
   double fmax = max_force(f);
+  detail::check_forces(fmax, 0);
   long step = 0;
   r.stopped_by = "max_steps";
   if (stop.forces_converged(fmax, ev.mean_contact_force())) {
@@ -161,6 +162,7 @@ MinimizeResult minimize_lbfgs(FF& ff, PositionsRef x, const StopCriteria& stop,
     f.swap(f_new);
     ev = trial;
     fmax = max_force(f);
+    detail::check_forces(fmax, step);
     if (stop.forces_converged(fmax, ev.mean_contact_force())) {
       r.converged = true;
       r.stopped_by = "force";
