@@ -39,6 +39,8 @@ FTOLS = [1e-4, 1e-6, 1e-8, 1e-10, 1e-11, 1e-12, 1e-13]  # force_tol, k d0
 #: Step limits per method in the sweep: a run that hits one is recorded as not converged.
 #: Compute the lowest mode of every run (--modes): one sparse shift-invert solve each.
 WITH_MODES = False
+#: Sweep the skin too (off with --no-skin).
+WITH_SKIN = True
 SWEEP_STEPS = {"fire": 60_000, "cg": 20_000, "lbfgs": 20_000}
 #: Tighter limits (--short-steps), for a loaded machine: a run that needs more is slower than
 #: any converged one anyway, and is recorded as not converged.
@@ -164,7 +166,7 @@ def part1(cells, labels, methods, ftols, seed, max_steps, save):
                 rows.append(row)
             out["sweep"].extend(rows)
             out["knees"][f"{label}/{method}"] = knee(rows)
-        for skin in SKINS:  # the skin at the default tolerance, CG
+        for skin in SKINS if WITH_SKIN else ():  # the skin at the default tolerance, CG
             res = minimise(p, "cg", None, max_steps, skin=skin)
             out["skin"].append(
                 {
@@ -204,6 +206,7 @@ def main():
     ap.add_argument("--ftols", default=None, help="comma-separated force_tol list (part 1)")
     ap.add_argument("--seeds", type=int, default=1, help="realisations in part 2")
     ap.add_argument("--methods", default=",".join(METHODS), help="part 1 minimisers")
+    ap.add_argument("--no-skin", action="store_true", help="skip the skin sweep (part 1)")
     ap.add_argument("--modes", action="store_true", help="lowest mode of every run (part 1)")
     ap.add_argument("--short-steps", action="store_true", help="SHORT_STEPS limits, part 1")
     ap.add_argument("--fire-steps", type=int, default=100_000, help="step limit, part 2")
@@ -229,9 +232,8 @@ def main():
         if args.ftols:
             ftols = [float(t) for t in args.ftols.split(",")]
         labels = args.labels.split(",")
-        if args.modes:
-            global WITH_MODES
-            WITH_MODES = True
+        global WITH_MODES, WITH_SKIN
+        WITH_MODES, WITH_SKIN = args.modes, not args.no_skin
         if args.short_steps:
             SWEEP_STEPS.update(SHORT_STEPS)
         methods = args.methods.split(",")
