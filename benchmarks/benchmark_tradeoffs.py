@@ -10,8 +10,8 @@ after the compression back to phi = 0.742). A relative ftol far below the round-
 the sweep is in absolute force. The error of each run is measured
 against the tightest run (force_tol = 1e-13) of the same method: z (backbone), number of
 backbone contacts, P(f) (Kolmogorov-Smirnov distance of f = F / <F> over backbone
-contacts), pressure, energy. The lowest-mode column stays empty
-(None) until the modes branch provides a lowest frequency; the integrator fills it then.
+contacts), pressure, energy, and with --modes the lowest mode (forcehet.modes.modes(p,
+k=1); one sparse solve per run, so off by default: the column is None then).
 Then the neighbour-list skin is swept at the default ftol.
 
 Part 2 (N = 2,000): A2 (phi = 0.64, near jamming) and A1 (phi = 0.742): FIRE with a few
