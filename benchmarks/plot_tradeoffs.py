@@ -24,6 +24,7 @@ ERRORS = [
     ("err_pressure", "relative error of p"),
     ("err_energy", "relative error of E"),
 ]
+COLORS = {"fire": "tab:blue", "cg": "tab:orange", "lbfgs": "tab:green"}
 FLOOR = 1e-17  # zero errors are drawn at this floor on the log axis
 
 
@@ -54,13 +55,16 @@ def main():
                         [r[xkey] for r in sel],
                         [max(r[key], FLOOR) for r in sel],
                         "o-",
-                        label=method,
+                        color=COLORS[method],
                         ms=3,
                     )
                     if col == 0:
                         ax.set_ylabel(name)
-            axes[0][col].set_title(f"{label} (N = {sel[0]['n']})")
+            n = next(r["n"] for r in rows if r["label"] == label)
+            axes[0][col].set_title(f"{label} (N = {n})")
             axes[-1][col].set_xlabel(xname)
+        for method, color in COLORS.items():
+            axes[0][0].plot([], [], "o-", color=color, label=method)
         axes[0][0].legend()
         fig.tight_layout()
         fig.savefig(outdir / f"tradeoffs_{xkey}.png", dpi=90)
