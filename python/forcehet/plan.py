@@ -50,11 +50,11 @@ class Scale:
 
 
 QUICK = Scale("quick", cells=8, seeds=3, seeds_ii=2, amorphous_n=2048, modes_k=96,
-              sediment_cells=(8, 8, 8), sediment_labels=("C2", "C6", "C9", "C12"),
+              sediment_cells=(8, 8, 12), sediment_labels=("C2", "C6", "C9", "C12"),
               sediment_seeds=1, glass_n=2048, melt_cells=8, md_variants=False)
 #: Seconds, not minutes: for the tests and the notebooks' smoke runs (not the study's physics).
 TINY = Scale("tiny", cells=3, seeds=2, seeds_ii=1, amorphous_n=128, modes_k=12,
-             sediment_cells=(3, 3, 4), sediment_labels=("C6", "C12"), sediment_seeds=1,
+             sediment_cells=(3, 3, 10), sediment_labels=("C6", "C12"), sediment_seeds=1,
              glass_n=128, melt_cells=3, md_variants=False)
 PAPER = Scale("paper", cells=16, seeds=5, seeds_ii=5, amorphous_n=16384, modes_k=256,
               sediment_cells=(20, 20, 20), sediment_labels=tuple(LABELS), sediment_seeds=5,
