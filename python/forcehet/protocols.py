@@ -241,3 +241,8 @@ def remake(params: dict) -> ProtocolResult:
     if p["protocol"] == "amorphous":
         return amorphous(p["n"], p["phi"], **common)
     raise ValueError(f"protocol must be vacancies, bidisperse or amorphous, got {p['protocol']!r}")
+
+
+# Packings just above jamming (O'Hern et al. 2003 bisection in phi) live in jamming.py; they
+# are a protocol too, so they are reachable as protocols.jammed.
+from .jamming import jammed  # noqa: E402

@@ -26,7 +26,6 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-from scipy.optimize import OptimizeWarning, curve_fit
 
 from .._validate import integer, real_array, real_number
 
@@ -160,6 +159,9 @@ def gaussian_peak_fit(f, window: tuple | None = None) -> dict:
     inside = f[(f >= w_lo) & (f < w_hi)]
     ok = False
     if np.count_nonzero(sel) >= 5:
+        # imported here: scipy.optimize costs seconds at import, most users never fit
+        from scipy.optimize import OptimizeWarning, curve_fit
+
         density = sel / (f.size * h)
         sigma = np.sqrt(np.maximum(sel, 1)) / (f.size * h)
         mu0 = float(inside.mean())
