@@ -32,14 +32,22 @@ def main():
     cells = 8 if args.quick else 16
     p = vacancy_config(cells, 0.06, seed=0)
     force_tol = 1e-13
-    out = {"n": p.n, "cells": cells, "force_tol": force_tol, "machine": platform.processor(),
-           "load_average": os.getloadavg(), "numpy": np.__version__, "scipy": scipy.__version__,
-           "forcehet": fh.__version__}
+    out = {
+        "n": p.n,
+        "cells": cells,
+        "force_tol": force_tol,
+        "machine": platform.processor(),
+        "load_average": os.getloadavg(),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "forcehet": fh.__version__,
+    }
 
     # Force loop on the minimised packing (all pairs are contacts or near).
     relaxed = fh.minimize(p, "cg", force_tol=force_tol).packing
-    loop = _core.time_force_loop(relaxed.positions, relaxed.radii, relaxed.box, relaxed.periodic,
-                                 fh.DEFAULT_SKIN, 200, False)
+    loop = _core.time_force_loop(
+        relaxed.positions, relaxed.radii, relaxed.box, relaxed.periodic, fh.DEFAULT_SKIN, 200, False
+    )
     i, j = ref.pairs(relaxed.positions, relaxed.radii, relaxed.box, fh.DEFAULT_SKIN)
     t0 = time.perf_counter()
     reps = 20
@@ -47,7 +55,8 @@ def main():
         e_ref, _f = ref.energy_forces(relaxed.positions, relaxed.radii, relaxed.box, i, j)
     t_ref = (time.perf_counter() - t0) / reps
     out["force_loop"] = {
-        "pairs": loop["pairs"], "ns_per_pair": loop["ns_per_pair"],
+        "pairs": loop["pairs"],
+        "ns_per_pair": loop["ns_per_pair"],
         "cpu_ns_per_pair": loop["cpu_ns_per_pair"],
         "reference_ns_per_pair": 1e9 * t_ref / len(i),
         "ratio": (1e9 * t_ref / len(i)) / loop["ns_per_pair"],
@@ -57,9 +66,15 @@ def main():
     runs = {}
     for method in ("fire", "cg"):
         r = fh.minimize(p, method, force_tol=force_tol)
-        runs[method] = {"steps": r.steps, "evaluations": r.evaluations, "wall_time": r.wall_time,
-                        "energy": r.energy, "max_force": r.max_force, "converged": r.converged,
-                        "list_builds": r.list_builds}
+        runs[method] = {
+            "steps": r.steps,
+            "evaluations": r.evaluations,
+            "wall_time": r.wall_time,
+            "energy": r.energy,
+            "max_force": r.max_force,
+            "converged": r.converged,
+            "list_builds": r.list_builds,
+        }
     reference = ref.fire(p.positions, p.radii, p.box, force_tol, max_steps=20000)
     runs["reference_fire"] = reference
     runs["reference_scipy_cg"] = ref.scipy_cg(p.positions, p.radii, p.box, force_tol)

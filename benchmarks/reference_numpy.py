@@ -69,8 +69,14 @@ def fire(x, radii, box, force_tol, max_steps, skin=0.1):
         if np.max(np.linalg.norm(f, axis=1)) <= force_tol:
             break
     fmax = float(np.max(np.linalg.norm(f, axis=1)))
-    return {"steps": step, "evaluations": evals, "energy": e, "max_force": fmax,
-            "converged": fmax <= force_tol, "wall_time": time.perf_counter() - t0}
+    return {
+        "steps": step,
+        "evaluations": evals,
+        "energy": e,
+        "max_force": fmax,
+        "converged": fmax <= force_tol,
+        "wall_time": time.perf_counter() - t0,
+    }
 
 
 def scipy_cg(x, radii, box, force_tol, max_iter=20000, skin=0.1):
@@ -90,10 +96,21 @@ def scipy_cg(x, radii, box, force_tol, max_iter=20000, skin=0.1):
         e, f = energy_forces(y, radii, box, *state["pairs"])
         return e, -f.ravel()
 
-    res = minimize(fun, x.ravel(), jac=True, method="CG",
-                   options={"gtol": force_tol / np.sqrt(3), "maxiter": max_iter})
+    res = minimize(
+        fun,
+        x.ravel(),
+        jac=True,
+        method="CG",
+        options={"gtol": force_tol / np.sqrt(3), "maxiter": max_iter},
+    )
     e, f = fun(res.x)
     fmax = float(np.max(np.linalg.norm(f.reshape(-1, 3), axis=1)))
-    return {"steps": int(res.nit), "evaluations": state["evals"], "energy": e,
-            "max_force": fmax, "converged": fmax <= force_tol, "message": str(res.message),
-            "wall_time": time.perf_counter() - t0}
+    return {
+        "steps": int(res.nit),
+        "evaluations": state["evals"],
+        "energy": e,
+        "max_force": fmax,
+        "converged": fmax <= force_tol,
+        "message": str(res.message),
+        "wall_time": time.perf_counter() - t0,
+    }

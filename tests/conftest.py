@@ -6,8 +6,12 @@ import pytest
 
 
 def pytest_addoption(parser):
-    parser.addoption("--run-slow", action="store_true", default=False,
-                     help="also run the long physics runs marked slow")
+    parser.addoption(
+        "--run-slow",
+        action="store_true",
+        default=False,
+        help="also run the long physics runs marked slow",
+    )
 
 
 def pytest_collection_modifyitems(config, items):

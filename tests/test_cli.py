@@ -10,8 +10,9 @@ from forcehet.cli import main
 
 
 def run(*args):
-    return subprocess.run([sys.executable, "-m", "forcehet.cli", *args], capture_output=True,
-                          text=True, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "forcehet.cli", *args], capture_output=True, text=True, timeout=300
+    )
 
 
 def test_demo_prints_the_summary(capsys):
@@ -55,8 +56,9 @@ def test_corrupted_store_exit_2_and_untouched(tmp_path):
     assert bad.read_bytes() == b"this is not an HDF5 file"
 
 
-@pytest.mark.parametrize("argv", [["show", "/nonexistent/store.h5"],
-                                  ["figures", "/nonexistent/store.h5"]])
+@pytest.mark.parametrize(
+    "argv", [["show", "/nonexistent/store.h5"], ["figures", "/nonexistent/store.h5"]]
+)
 def test_missing_store_exit_2(argv, capsys):
     assert main(argv) == 2
     assert "no such file" in capsys.readouterr().err

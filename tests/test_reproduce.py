@@ -8,9 +8,18 @@ import pytest
 from forcehet.cli import main
 from forcehet.reproduce import STORE_NAME, reproduce
 
-FIGURES = ["fig01_pz", "fig02_delta_z", "fig03_ptheta", "fig04_stress_maps", "fig05_pf",
-           "fig06_protocol_ii", "fig07_sediment", "fig08_glass_vs_melted", "fig09_dos",
-           "fig10_relative"]
+FIGURES = [
+    "fig01_pz",
+    "fig02_delta_z",
+    "fig03_ptheta",
+    "fig04_stress_maps",
+    "fig05_pf",
+    "fig06_protocol_ii",
+    "fig07_sediment",
+    "fig08_glass_vs_melted",
+    "fig09_dos",
+    "fig10_relative",
+]
 
 
 @pytest.fixture(scope="module")

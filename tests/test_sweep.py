@@ -6,8 +6,11 @@ import pytest
 from forcehet.plan import Job
 from forcehet.sweep import run_jobs
 
-JOBS = [Job(f"i/{lab}/seed{s}", "vacancies", {"cells": 3, "label": lab, "seed": s})
-        for lab in ("C6", "C12") for s in (0, 1)]
+JOBS = [
+    Job(f"i/{lab}/seed{s}", "vacancies", {"cells": 3, "label": lab, "seed": s})
+    for lab in ("C6", "C12")
+    for s in (0, 1)
+]
 
 
 def _by_key(results):
@@ -28,16 +31,21 @@ def test_pool_equals_serial():
     pooled = _by_key(run_jobs(JOBS, workers=2))
     _same(serial, pooled)
     # different seeds give different configurations
-    assert not np.array_equal(serial["i/C6/seed0"]["packing"].positions[:10],
-                              serial["i/C6/seed1"]["packing"].positions[:10])
+    assert not np.array_equal(
+        serial["i/C6/seed0"]["packing"].positions[:10],
+        serial["i/C6/seed1"]["packing"].positions[:10],
+    )
 
 
 def test_dask_local_cluster_equals_serial():
     distributed = pytest.importorskip("distributed")
     serial = _by_key(run_jobs(JOBS, workers=1))
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, \
-            distributed.Client(cluster) as client:
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
         remote = _by_key(run_jobs(JOBS, scheduler=client))
     _same(serial, remote)
 

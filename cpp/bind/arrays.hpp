@@ -29,8 +29,7 @@ inline void check_finite(const double* p, py::ssize_t count, const std::string& 
 
 /// View an (N, 3) float64 array as Positions without copying.
 inline Eigen::Map<const Positions> positions_view(const DoubleArray& a, const std::string& name) {
-  if (a.ndim() != 2 || a.shape(1) != 3)
-    throw InvalidArgument(name + " must have shape (N, 3)");
+  if (a.ndim() != 2 || a.shape(1) != 3) throw InvalidArgument(name + " must have shape (N, 3)");
   check_finite(a.data(), a.size(), name);
   return Eigen::Map<const Positions>(a.data(), a.shape(0), 3);
 }

@@ -80,8 +80,8 @@ void bind_contacts(py::module_& m) {
   m.def("rattlers", &rattlers, py::arg("i").noconvert(), py::arg("j").noconvert(), py::arg("n"),
         py::arg("min_contacts") = 4,
         "Rattler mask: particles left with fewer than min_contacts after iterative removal.");
-  m.def("coordination", &coordination_numbers, py::arg("i").noconvert(),
-        py::arg("j").noconvert(), py::arg("n"), "Contacts per particle.");
+  m.def("coordination", &coordination_numbers, py::arg("i").noconvert(), py::arg("j").noconvert(),
+        py::arg("n"), "Contacts per particle.");
 }
 
 }  // namespace forcehet::bind

@@ -178,13 +178,14 @@ void bind_dynamics(py::module_& m) {
       .def_readwrite("ke_tol", &MdParams::ke_tol)
       .def_readwrite("progress_every", &MdParams::progress_every)
       .def_readwrite("record_every", &MdParams::record_every);
-  m.def("md_stability_limit",
-        [](const std::string& potential, double k) {
-          check_stiffness(k);
-          return stability_limit(contact_stiffness(potential_kind(potential), k));
-        },
-        py::arg("potential"), py::arg("k"),
-        "dt_limit = 2 / sqrt(2 kappa z_max), kappa the contact stiffness, z_max = 12.");
+  m.def(
+      "md_stability_limit",
+      [](const std::string& potential, double k) {
+        check_stiffness(k);
+        return stability_limit(contact_stiffness(potential_kind(potential), k));
+      },
+      py::arg("potential"), py::arg("k"),
+      "dt_limit = 2 / sqrt(2 kappa z_max), kappa the contact stiffness, z_max = 12.");
   m.def("md_run", &md_run, py::arg("positions").noconvert(), py::arg("velocities").noconvert(),
         py::arg("radii").noconvert(), py::arg("box").noconvert(), py::arg("periodic"),
         py::arg("potential"), py::arg("k"), py::arg("params"), py::arg("gravity") = 0.0,

@@ -155,8 +155,9 @@ py::dict time_force_loop(const DoubleArray& positions, const DoubleArray& radii,
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
     for (long q = 0; q < repeats; ++q) {
       const Evaluation ev = with_virial ? pair_forces<true>(pot, list, x.data(), r.data(), f.data(),
-                                        static_cast<int>(x.rows())) : pair_forces<false>(pot, list, x.data(), r.data(), f.data(),
-                                        static_cast<int>(x.rows()));
+                                                            static_cast<int>(x.rows()))
+                                        : pair_forces<false>(pot, list, x.data(), r.data(),
+                                                             f.data(), static_cast<int>(x.rows()));
       energy += ev.energy;
       contacts = ev.contacts;
     }
@@ -223,9 +224,9 @@ void bind_engine(py::module_& m) {
         py::arg("skin"), py::arg("repeats"), py::arg("with_virial") = true,
         "Benchmark: seconds per harmonic energy+force evaluation over a fixed list.");
   m.def("minimize", &minimize, py::arg("positions").noconvert(), py::arg("radii").noconvert(),
-        py::arg("box").noconvert(), py::arg("periodic"), py::arg("method"),
-        py::arg("potential"), py::arg("k"), py::arg("stop"), py::arg("skin"), py::arg("fire"),
-        py::arg("cg"), py::arg("progress") = py::none(), py::arg("lbfgs") = LbfgsParams(),
+        py::arg("box").noconvert(), py::arg("periodic"), py::arg("method"), py::arg("potential"),
+        py::arg("k"), py::arg("stop"), py::arg("skin"), py::arg("fire"), py::arg("cg"),
+        py::arg("progress") = py::none(), py::arg("lbfgs") = LbfgsParams(),
         "Minimise the energy in one call (GIL released). Returns a dict with new positions.");
 }
 

@@ -50,8 +50,8 @@ py::dict hessian(const DoubleArray& positions, const DoubleArray& radii, const D
 }
 
 /// A symmetric matrix given by CSR arrays (equal to its CSC arrays), checked and copied.
-SparseMatrix from_csr(const Int32Array& indptr, const Int32Array& indices,
-                      const DoubleArray& data, long dim) {
+SparseMatrix from_csr(const Int32Array& indptr, const Int32Array& indices, const DoubleArray& data,
+                      long dim) {
   if (dim < 1) throw InvalidArgument("the matrix dimension must be >= 1");
   if (indptr.ndim() != 1 || indptr.shape(0) != dim + 1)
     throw InvalidArgument("indptr must have shape (dim + 1,)");
@@ -83,9 +83,8 @@ Factorization factorization_kind(const std::string& name) {
 py::dict lowest_modes_csr(const Int32Array& indptr, const Int32Array& indices,
                           const DoubleArray& data, long dim, int nev, int ncv, double sigma,
                           int maxit, double tol, const std::string& factorization,
-                          const std::string& ordering,
-                          bool deflate_translations, unsigned long long seed,
-                          bool eigenvectors) {
+                          const std::string& ordering, bool deflate_translations,
+                          unsigned long long seed, bool eigenvectors) {
   const SparseMatrix H = from_csr(indptr, indices, data, dim);
   ModesOptions o;
   o.nev = nev;
@@ -105,12 +104,12 @@ py::dict lowest_modes_csr(const Int32Array& indptr, const Int32Array& indices,
     r = lowest_modes(H, o);
   }
   py::dict out;
-  out["eigenvalues"] = to_array1(std::vector<double>(r.eigenvalues.data(),
-                                                     r.eigenvalues.data() + r.eigenvalues.size()));
-  out["participation"] = to_array1(std::vector<double>(
-      r.participation.data(), r.participation.data() + r.participation.size()));
-  out["residual"] = to_array1(
-      std::vector<double>(r.residual.data(), r.residual.data() + r.residual.size()));
+  out["eigenvalues"] = to_array1(
+      std::vector<double>(r.eigenvalues.data(), r.eigenvalues.data() + r.eigenvalues.size()));
+  out["participation"] = to_array1(
+      std::vector<double>(r.participation.data(), r.participation.data() + r.participation.size()));
+  out["residual"] =
+      to_array1(std::vector<double>(r.residual.data(), r.residual.data() + r.residual.size()));
   if (eigenvectors) out["eigenvectors"] = to_array(r.eigenvectors);
   out["sigma"] = r.sigma;
   out["ncv"] = r.ncv;
@@ -135,10 +134,9 @@ void bind_modes(py::module_& m) {
         "Sparse Hessian (unit masses) as CSR arrays indptr, indices (int32), data, with dim, "
         "kept (original indices of the rows' particles), contacts, self_contacts, seconds.");
   m.def("lowest_modes_csr", &lowest_modes_csr, py::arg("indptr").noconvert(),
-        py::arg("indices").noconvert(), py::arg("data").noconvert(), py::arg("dim"),
-        py::arg("nev"), py::arg("ncv") = 0, py::arg("sigma") = 0.0, py::arg("maxit") = 1000,
-        py::arg("tol") = 1e-10, py::arg("factorization") = "ldlt",
-        py::arg("ordering") = "amd",
+        py::arg("indices").noconvert(), py::arg("data").noconvert(), py::arg("dim"), py::arg("nev"),
+        py::arg("ncv") = 0, py::arg("sigma") = 0.0, py::arg("maxit") = 1000, py::arg("tol") = 1e-10,
+        py::arg("factorization") = "ldlt", py::arg("ordering") = "amd",
         py::arg("deflate_translations") = true, py::arg("seed") = 12345ULL,
         py::arg("eigenvectors") = false,
         "Lowest nev eigenpairs of a symmetric CSR matrix by shift-invert Lanczos (Spectra) "

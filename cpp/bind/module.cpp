@@ -15,7 +15,8 @@ void bind_dynamics(py::module_& m);
 }  // namespace forcehet::bind
 
 PYBIND11_MODULE(_core, m) {
-  m.doc() = "forcehet compute core (C++17). Arrays: float64, C order; lengths in d0, forces in k d0.";
+  m.doc() =
+      "forcehet compute core (C++17). Arrays: float64, C order; lengths in d0, forces in k d0.";
   m.attr("__version__") = FORCEHET_VERSION;
 #ifdef FORCEHET_HAVE_CHOLMOD
   m.attr("have_cholmod") = true;

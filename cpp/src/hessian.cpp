@@ -6,8 +6,8 @@
 
 namespace forcehet {
 
-Hessian build_hessian(ConstPositionsRef x, ConstVectorRef radii, const Box& box,
-                      PotentialKind kind, double k, bool remove_rattlers) {
+Hessian build_hessian(ConstPositionsRef x, ConstVectorRef radii, const Box& box, PotentialKind kind,
+                      double k, bool remove_rattlers) {
   require(radii.size() == x.rows(), "radii must have one entry per particle");
   const int n = static_cast<int>(x.rows());
   const ContactList c = find_contacts(x, radii, box, kind, k);

@@ -1,7 +1,7 @@
 #include "forcehet/modes.hpp"
 
-#include <Eigen/SparseCholesky>
 #include <Spectra/SymEigsShiftSolver.h>
+#include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <chrono>
 #include <ctime>
@@ -247,8 +247,8 @@ ModesResult lowest_modes(const SparseMatrix& H, const ModesOptions& o) {
   const Eigen::Index dim = H.rows();
   require(H.rows() == H.cols() && dim % 3 == 0, "the Hessian must be square, 3 rows a particle");
   require(o.nev >= 1, "the number of modes must be >= 1");
-  require(o.nev <= dim - 4, "the sparse solver finds at most dim - 4 = " +
-                                std::to_string(dim - 4) + " modes; use the dense solver");
+  require(o.nev <= dim - 4, "the sparse solver finds at most dim - 4 = " + std::to_string(dim - 4) +
+                                " modes; use the dense solver");
   require(o.sigma <= 0.0, "sigma must be <= 0 (0: automatic)");
   require(o.maxit >= 1 && o.tol > 0.0, "maxit must be >= 1 and tol > 0");
   const bool metis = o.ordering == Ordering::metis;

@@ -24,7 +24,9 @@ bool positive_image(const std::array<int, 3>& q) {
   return false;
 }
 
-double max_radius(ConstVectorRef radii) { return radii.size() ? radii.maxCoeff() : 0.0; }
+double max_radius(ConstVectorRef radii) {
+  return radii.size() ? radii.maxCoeff() : 0.0;
+}
 
 }  // namespace
 

@@ -22,8 +22,7 @@ constexpr double kDegree = 180.0 / 3.14159265358979323846;
 }  // namespace
 
 std::vector<long long> contact_angle_histogram(const std::vector<int>& ci,
-                                               const std::vector<int>& cj,
-                                               ConstPositionsRef normal,
+                                               const std::vector<int>& cj, ConstPositionsRef normal,
                                                const std::vector<char>& keep, int nbins) {
   require(nbins >= 1, "nbins must be >= 1");
   const int n = static_cast<int>(keep.size());
@@ -62,7 +61,8 @@ std::vector<long long> contact_angle_histogram(const std::vector<int>& ci,
 std::vector<long long> pair_distance_histogram(ConstPositionsRef x, const std::vector<char>& keep,
                                                const Box& box, double r_max, int nbins) {
   require(nbins >= 1, "nbins must be >= 1");
-  require(static_cast<Eigen::Index>(keep.size()) == x.rows(), "keep must have one entry per particle");
+  require(static_cast<Eigen::Index>(keep.size()) == x.rows(),
+          "keep must have one entry per particle");
   require(box.periodic[0] && box.periodic[1] && box.periodic[2],
           "g(r) needs a box periodic along x, y and z");
   require(std::isfinite(r_max) && r_max > 0.0 && r_max <= 0.5 * box.length.minCoeff() * (1 + 1e-12),

@@ -21,8 +21,15 @@ from pathlib import Path
 
 log = logging.getLogger("forcehet")
 
-PROTOCOL_KINDS = ("vacancies", "bidisperse", "amorphous", "sediment", "sediment_amorphous",
-                  "glass", "melted_crystal")
+PROTOCOL_KINDS = (
+    "vacancies",
+    "bidisperse",
+    "amorphous",
+    "sediment",
+    "sediment_amorphous",
+    "glass",
+    "melted_crystal",
+)
 
 
 class UsageError(ValueError):
@@ -44,11 +51,15 @@ def _cmd_demo(args) -> int:
     from .demo import demo
 
     r = demo(cells=args.cells, fraction=args.fraction, seed=args.seed, method=args.method)
-    print(f"fcc {args.cells}^3 cells, {r['removed']} of {r['n'] + r['removed']} removed "
-          f"(seed {r['seed']}), back to phi = 0.742, {r['method']}: {r['stopped_by']} after "
-          f"{r['steps']} steps, max |F| = {r['max_force']:.2e}, {r['wall_time']:.2f} s")
-    print(f"z = {r['z_mean']:.4f}  delta z = {r['delta_z']:.4f}  "
-          f"rattlers = {100 * r['rattler_fraction']:.2f}%")
+    print(
+        f"fcc {args.cells}^3 cells, {r['removed']} of {r['n'] + r['removed']} removed "
+        f"(seed {r['seed']}), back to phi = 0.742, {r['method']}: {r['stopped_by']} after "
+        f"{r['steps']} steps, max |F| = {r['max_force']:.2e}, {r['wall_time']:.2f} s"
+    )
+    print(
+        f"z = {r['z_mean']:.4f}  delta z = {r['delta_z']:.4f}  "
+        f"rattlers = {100 * r['rattler_fraction']:.2f}%"
+    )
     print(f"pressure = {r['pressure']:.6e}  energy/N = {r['energy_per_particle']:.6e}")
     q = "  ".join(f"{k}: {v:.3f}" for k, v in r["f_quantiles"].items())
     print(f"P(f), f = F/<F>: std {r['f_std']:.3f}; quantiles {q}")
@@ -64,10 +75,8 @@ def _cmd_reproduce(args) -> int:
     if args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
     out = _writable_dir(args.out)
-    s = reproduce(args.scale, out, workers=args.workers, scheduler=args.scheduler,
-                  quiet=args.quiet)
-    print(f"{len(s['figures']) // 2} figures in {out / 'figures'}; summary in "
-          f"{out / 'summary.md'}")
+    s = reproduce(args.scale, out, workers=args.workers, scheduler=args.scheduler, quiet=args.quiet)
+    print(f"{len(s['figures']) // 2} figures in {out / 'figures'}; summary in {out / 'summary.md'}")
     if s["skipped"]:
         for name, why in s["skipped"]:
             print(f"forcehet: {name} not drawn: {why}", file=sys.stderr)
@@ -87,9 +96,19 @@ def _scene_from_args(args) -> tuple:
             raise UsageError(f"--scene {args.scene}: {err}") from None
         kind = scene.pop("protocol", None)
         return kind, scene
-    params = {k: v for k, v in (("cells", args.cells), ("n", args.n), ("label", args.label),
-                                ("fraction", args.fraction), ("phi", args.phi),
-                                ("seed", args.seed), ("method", args.method)) if v is not None}
+    params = {
+        k: v
+        for k, v in (
+            ("cells", args.cells),
+            ("n", args.n),
+            ("label", args.label),
+            ("fraction", args.fraction),
+            ("phi", args.phi),
+            ("seed", args.seed),
+            ("method", args.method),
+        )
+        if v is not None
+    }
     return args.protocol, params
 
 
@@ -111,14 +130,21 @@ def _cmd_run(args) -> int:
     key = args.key or f"run/{kind}/{label or params.get('fraction', '')}/seed{params['seed']}"
     rec = run_job(Job(key, kind, params))
     obs = rec["observables"]
-    print(f"{key}: N = {rec['packing'].n}, z = {obs['z_mean']:.4f}, delta z = "
-          f"{obs['delta_z']:.4f}, rattlers = {obs['rattler_fraction']:.4f}, "
-          f"p = {obs['pressure']:.6e}, converged = {rec['relaxation'].get('converged')}")
+    print(
+        f"{key}: N = {rec['packing'].n}, z = {obs['z_mean']:.4f}, delta z = "
+        f"{obs['delta_z']:.4f}, rattlers = {obs['rattler_fraction']:.4f}, "
+        f"p = {obs['pressure']:.6e}, converged = {rec['relaxation'].get('converged')}"
+    )
     if args.store:
         with Store(args.store, mode="a") as store:
-            store.write(key, packing=rec["packing"], contacts=rec["contacts"],
-                        observables=obs, relaxation=rec["relaxation"],
-                        metadata=rec["metadata"])
+            store.write(
+                key,
+                packing=rec["packing"],
+                contacts=rec["contacts"],
+                observables=obs,
+                relaxation=rec["relaxation"],
+                metadata=rec["metadata"],
+            )
         print(f"stored as {key} in {args.store}")
     return 0
 
@@ -144,14 +170,17 @@ def _cmd_show(args) -> int:
     print(f"{args.store}: {len(listing)} configurations")
     for key, item in listing.items():
         meta = item["metadata"]
-        print(f"  {key}  kind={meta.get('kind')}  seed={meta.get('seed')}  N={item['n']}  "
-              f"contacts={item['n_contacts']}")
+        print(
+            f"  {key}  kind={meta.get('kind')}  seed={meta.get('seed')}  N={item['n']}  "
+            f"contacts={item['n_contacts']}"
+        )
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="forcehet", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="forcehet", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--quiet", action="store_true", help="no progress bars, warnings only")
     ap.add_argument("--verbose", action="store_true", help="debug logging")
     sub = ap.add_subparsers(dest="command", required=True)

@@ -36,8 +36,12 @@ def demo(cells: int = 6, fraction: float = 0.03, seed: int = 0, method: str = "f
         "rattler_fraction": c.rattler_fraction,
         "pressure": result.pressure,
         "energy_per_particle": result.energy / result.packing.n,
-        "f_quantiles": dict(zip(("5%", "25%", "50%", "75%", "95%"),
-                                np.quantile(f, [0.05, 0.25, 0.5, 0.75, 0.95]).tolist())),
+        "f_quantiles": dict(
+            zip(
+                ("5%", "25%", "50%", "75%", "95%"),
+                np.quantile(f, [0.05, 0.25, 0.5, 0.75, 0.95]).tolist(),
+            )
+        ),
         "f_std": float(f.std()),
         "wall_time": result.wall_time,
     }

@@ -43,7 +43,6 @@ def _make(job: Job):
     if kind == "fcc":
         from .forces import energy, pressure
         from .lattice import fcc
-
         from .relative import fcc_frequencies
 
         p = fcc(kw["cells"])
@@ -71,17 +70,28 @@ def _make(job: Job):
             kw.setdefault("n", 4 * int(np.prod(cells)))
             kw.setdefault("width", cells[0] * np.sqrt(2.0))
             r = sediment.sediment_amorphous(**kw)
-        extra = {**r.params, "jammed": bool(r.jammed), "phi_bulk": float(r.phi),
-                 "window": np.asarray(r.window, float), "base_z": float(r.base_z),
-                 "surface_z": float(r.surface_z), "profile_z": np.asarray(r.profile_z),
-                 "profile_phi": np.asarray(r.profile_phi), "base_force": float(r.base_force)}
+        extra = {
+            **r.params,
+            "jammed": bool(r.jammed),
+            "phi_bulk": float(r.phi),
+            "window": np.asarray(r.window, float),
+            "base_z": float(r.base_z),
+            "surface_z": float(r.surface_z),
+            "profile_z": np.asarray(r.profile_z),
+            "profile_phi": np.asarray(r.profile_phi),
+            "base_force": float(r.base_force),
+        }
         return r.packing, r.minimization.summary(), extra
     if kind in ("glass", "melted_crystal"):
         from . import glass
 
         r = getattr(glass, kind)(**kw)
-        extra = {**r.params, "jammed": bool(r.jammed), "order_final": float(r.order_final),
-                 "order_hot": float(r.order_hot)}
+        extra = {
+            **r.params,
+            "jammed": bool(r.jammed),
+            "order_final": float(r.order_final),
+            "order_hot": float(r.order_hot),
+        }
         return r.packing, r.minimization.summary(), extra
     raise ValueError(f"unknown job kind {kind!r}")
 
@@ -92,9 +102,19 @@ def run_job(job: Job) -> dict:
     packing, relaxation, extra = _make(job)
     c, obs = _measure(packing, job.params, skip_modes="omega" in extra)
     obs.update({k: v for k, v in extra.items() if isinstance(v, (int, float, np.ndarray))})
-    metadata = {"key": job.key, "kind": job.kind, "params": dict(job.params),
-                "seed": job.params.get("seed"), "wall_time": time.perf_counter() - t0,
-                "protocol_params": {k: v for k, v in extra.items() if not isinstance(v, np.ndarray)}}
-    return {"key": job.key, "packing": packing,
-            "contacts": {"i": c.i, "j": c.j, "force": c.force},
-            "observables": obs, "relaxation": relaxation, "metadata": metadata}
+    metadata = {
+        "key": job.key,
+        "kind": job.kind,
+        "params": dict(job.params),
+        "seed": job.params.get("seed"),
+        "wall_time": time.perf_counter() - t0,
+        "protocol_params": {k: v for k, v in extra.items() if not isinstance(v, np.ndarray)},
+    }
+    return {
+        "key": job.key,
+        "packing": packing,
+        "contacts": {"i": c.i, "j": c.j, "force": c.force},
+        "observables": obs,
+        "relaxation": relaxation,
+        "metadata": metadata,
+    }

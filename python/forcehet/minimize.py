@@ -177,8 +177,17 @@ def minimize(
     if method == "md":
         from .dynamics import quench  # dynamics builds on the core, not the other way round
 
-        return quench(p, ftol=ftol, max_steps=max_steps, force_tol=force_tol, skin=skin,
-                      potential=potential, k=k, progress=progress, **md_options)
+        return quench(
+            p,
+            ftol=ftol,
+            max_steps=max_steps,
+            force_tol=force_tol,
+            skin=skin,
+            potential=potential,
+            k=k,
+            progress=progress,
+            **md_options,
+        )
     if md_options:
         raise ValueError(f"unknown options for method {method!r}: {sorted(md_options)}")
     stop = stop_criteria(ftol, force_tol, max_steps, progress_every)
@@ -187,8 +196,30 @@ def minimize(
     cp = _params(_core.CgParams, cg, "cg")
     lp = _params(_core.LbfgsParams, lbfgs, "lbfgs")
     t0 = time.perf_counter()
-    raw = _core.minimize(p.positions, p.radii, p.box, p.periodic, method, potential, k, stop,
-                         skin, fp, cp, progress, lp)
+    raw = _core.minimize(
+        p.positions,
+        p.radii,
+        p.box,
+        p.periodic,
+        method,
+        potential,
+        k,
+        stop,
+        skin,
+        fp,
+        cp,
+        progress,
+        lp,
+    )
     extra = {"python_wall_time": time.perf_counter() - t0}
-    return make_result(p, raw, method=method, potential=potential, k=k, ftol=stop.ftol,
-                       force_tol=stop.force_tol, max_steps=stop.max_steps, extra=extra)
+    return make_result(
+        p,
+        raw,
+        method=method,
+        potential=potential,
+        k=k,
+        ftol=stop.ftol,
+        force_tol=stop.force_tol,
+        max_steps=stop.max_steps,
+        extra=extra,
+    )

@@ -49,16 +49,49 @@ class Scale:
         return 4 * self.cells**3
 
 
-QUICK = Scale("quick", cells=8, seeds=3, seeds_ii=2, amorphous_n=2048, modes_k=96,
-              sediment_cells=(8, 8, 12), sediment_labels=("C2", "C6", "C9", "C12"),
-              sediment_seeds=1, glass_n=2048, melt_cells=8, md_variants=False)
+QUICK = Scale(
+    "quick",
+    cells=8,
+    seeds=3,
+    seeds_ii=2,
+    amorphous_n=2048,
+    modes_k=96,
+    sediment_cells=(8, 8, 12),
+    sediment_labels=("C2", "C6", "C9", "C12"),
+    sediment_seeds=1,
+    glass_n=2048,
+    melt_cells=8,
+    md_variants=False,
+)
 #: Seconds, not minutes: for the tests and the notebooks' smoke runs (not the study's physics).
-TINY = Scale("tiny", cells=3, seeds=2, seeds_ii=1, amorphous_n=128, modes_k=12,
-             sediment_cells=(3, 3, 10), sediment_labels=("C6", "C12"), sediment_seeds=1,
-             glass_n=128, melt_cells=3, md_variants=False)
-PAPER = Scale("paper", cells=16, seeds=5, seeds_ii=5, amorphous_n=16384, modes_k=256,
-              sediment_cells=(20, 20, 20), sediment_labels=tuple(LABELS), sediment_seeds=5,
-              glass_n=256000, melt_cells=40, md_variants=True)
+TINY = Scale(
+    "tiny",
+    cells=3,
+    seeds=2,
+    seeds_ii=1,
+    amorphous_n=128,
+    modes_k=12,
+    sediment_cells=(3, 3, 10),
+    sediment_labels=("C6", "C12"),
+    sediment_seeds=1,
+    glass_n=128,
+    melt_cells=3,
+    md_variants=False,
+)
+PAPER = Scale(
+    "paper",
+    cells=16,
+    seeds=5,
+    seeds_ii=5,
+    amorphous_n=16384,
+    modes_k=256,
+    sediment_cells=(20, 20, 20),
+    sediment_labels=tuple(LABELS),
+    sediment_seeds=5,
+    glass_n=256000,
+    melt_cells=40,
+    md_variants=True,
+)
 
 
 def scale(name: str) -> Scale:
@@ -73,30 +106,64 @@ def jobs(s: Scale) -> list:
     out = [Job("fcc/reference", "fcc", {"cells": s.cells, "modes_k": s.modes_k})]
     for label in LABELS:
         for seed in range(s.seeds):
-            out.append(Job(f"i/{label}/seed{seed}", "vacancies",
-                           {"cells": s.cells, "label": label, "seed": seed,
-                            "modes_k": s.modes_k if seed == 0 else 0}))
+            out.append(
+                Job(
+                    f"i/{label}/seed{seed}",
+                    "vacancies",
+                    {
+                        "cells": s.cells,
+                        "label": label,
+                        "seed": seed,
+                        "modes_k": s.modes_k if seed == 0 else 0,
+                    },
+                )
+            )
     for label in LABELS:
         for seed in range(s.seeds_ii):
-            out.append(Job(f"ii/{label}/seed{seed}", "bidisperse",
-                           {"cells": s.cells, "label": label, "seed": seed, "modes_k": 0}))
+            out.append(
+                Job(
+                    f"ii/{label}/seed{seed}",
+                    "bidisperse",
+                    {"cells": s.cells, "label": label, "seed": seed, "modes_k": 0},
+                )
+            )
     for name, phi in (("A1", 0.742), ("A2", 0.64)):
         for seed in range(s.seeds):
-            out.append(Job(f"amorphous/{name}/seed{seed}", "amorphous",
-                           {"n": s.amorphous_n, "phi": phi, "seed": seed, "modes_k": 0}))
+            out.append(
+                Job(
+                    f"amorphous/{name}/seed{seed}",
+                    "amorphous",
+                    {"n": s.amorphous_n, "phi": phi, "seed": seed, "modes_k": 0},
+                )
+            )
     for label in s.sediment_labels:
         for seed in range(s.sediment_seeds):
-            out.append(Job(f"iii/{label}/seed{seed}", "sediment",
-                           {"cells": s.sediment_cells, "label": label, "seed": seed}))
+            out.append(
+                Job(
+                    f"iii/{label}/seed{seed}",
+                    "sediment",
+                    {"cells": s.sediment_cells, "label": label, "seed": seed},
+                )
+            )
     for seed in range(s.sediment_seeds):
-        out.append(Job(f"iii/GA/seed{seed}", "sediment_amorphous",
-                       {"cells": s.sediment_cells, "seed": seed}))
+        out.append(
+            Job(
+                f"iii/GA/seed{seed}",
+                "sediment_amorphous",
+                {"cells": s.sediment_cells, "seed": seed},
+            )
+        )
     out.append(Job("fig8/glass/seed0", "glass", {"n": s.glass_n, "seed": 0}))
     out.append(Job("fig8/melted/seed0", "melted_crystal", {"cells": s.melt_cells, "seed": 0}))
     if s.md_variants:
         for proto, kind in (("i-md", "vacancies"), ("ii-md", "bidisperse")):
             for cells in (s.cells, 40):
                 for label in LABELS:
-                    out.append(Job(f"{proto}/N{4 * cells**3}/{label}/seed0", kind,
-                                   {"cells": cells, "label": label, "seed": 0, "method": "md"}))
+                    out.append(
+                        Job(
+                            f"{proto}/N{4 * cells**3}/{label}/seed0",
+                            kind,
+                            {"cells": cells, "label": label, "seed": 0, "method": "md"},
+                        )
+                    )
     return out

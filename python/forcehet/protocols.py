@@ -245,4 +245,3 @@ def remake(params: dict) -> ProtocolResult:
 
 # Packings just above jamming (O'Hern et al. 2003 bisection in phi) live in jamming.py; they
 # are a protocol too, so they are reachable as protocols.jammed.
-from .jamming import jammed  # noqa: E402

@@ -24,8 +24,15 @@ def _progress(total: int, quiet: bool, desc: str):
     return tqdm(total=total, desc=desc, disable=quiet, unit="config", smoothing=0.1)
 
 
-def compute(store_path: Path, scale_name: str, *, workers: int = 1, scheduler=None,
-            quiet: bool = False, only=None) -> int:
+def compute(
+    store_path: Path,
+    scale_name: str,
+    *,
+    workers: int = 1,
+    scheduler=None,
+    quiet: bool = False,
+    only=None,
+) -> int:
     """Run the jobs of the scale that the store does not hold yet; returns how many ran."""
     from .store import Store
 
@@ -39,9 +46,14 @@ def compute(store_path: Path, scale_name: str, *, workers: int = 1, scheduler=No
     done = 0
     for job, rec in run_jobs(todo, workers=workers, scheduler=scheduler):
         with Store(store_path, mode="a") as store:
-            store.write(job.key, packing=rec["packing"], contacts=rec["contacts"],
-                        observables=rec["observables"], relaxation=rec["relaxation"],
-                        metadata={**rec["metadata"], "scale": scale_name})
+            store.write(
+                job.key,
+                packing=rec["packing"],
+                contacts=rec["contacts"],
+                observables=rec["observables"],
+                relaxation=rec["relaxation"],
+                metadata={**rec["metadata"], "scale": scale_name},
+            )
         done += 1
         bar.update(1)
         bar.set_postfix_str(job.key)
@@ -64,14 +76,20 @@ def draw(store_path: Path, out: Path, header: dict) -> dict:
     return s
 
 
-def reproduce(scale_name: str, out, *, workers: int = 1, scheduler=None,
-              quiet: bool = False) -> dict:
+def reproduce(
+    scale_name: str, out, *, workers: int = 1, scheduler=None, quiet: bool = False
+) -> dict:
     """Compute what is missing, then draw. Returns the summary dict."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     n = compute(out / STORE_NAME, scale_name, workers=workers, scheduler=scheduler, quiet=quiet)
-    header = {"scale": scale_name, "version": __version__, "computed_now": n,
-              "time": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-              "wall_time": time.perf_counter() - t0, "workers": workers}
+    header = {
+        "scale": scale_name,
+        "version": __version__,
+        "computed_now": n,
+        "time": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "wall_time": time.perf_counter() - t0,
+        "workers": workers,
+    }
     return draw(out / STORE_NAME, out, header)

@@ -36,8 +36,9 @@ def _dask(jobs, fn, scheduler) -> Iterator:
 
     client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
     try:
-        futures = {client.submit(fn, job, key=f"forcehet-{job.key}", pure=False): job
-                   for job in jobs}
+        futures = {
+            client.submit(fn, job, key=f"forcehet-{job.key}", pure=False): job for job in jobs
+        }
         for fut in as_completed(list(futures)):
             yield futures[fut], fut.result()
     finally:
@@ -45,8 +46,9 @@ def _dask(jobs, fn, scheduler) -> Iterator:
             client.close()
 
 
-def run_jobs(jobs: Iterable, *, workers: int = 1, scheduler=None,
-             fn: Callable = run_job) -> Iterator:
+def run_jobs(
+    jobs: Iterable, *, workers: int = 1, scheduler=None, fn: Callable = run_job
+) -> Iterator:
     """Yield (job, record) as jobs finish.
 
     Args:

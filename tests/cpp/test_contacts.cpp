@@ -33,9 +33,9 @@ Crystal fcc(int cells) {
     for (int j = 0; j < cells; ++j)
       for (int k = 0; k < cells; ++k)
         for (const auto& b : basis) {
-          c.x.row(p++) = Vec3((i + b[0] + 0.25) * side, (j + b[1] + 0.25) * side,
-                              (k + b[2] + 0.25) * side)
-                             .transpose();
+          c.x.row(p++) =
+              Vec3((i + b[0] + 0.25) * side, (j + b[1] + 0.25) * side, (k + b[2] + 0.25) * side)
+                  .transpose();
         }
   return c;
 }
@@ -46,7 +46,8 @@ TEST_CASE("fcc contacts: 6 N contacts with the force of physics.md, z = 12", "[c
   for (int cells : {1, 2, 3}) {
     const Crystal c = fcc(cells);
     const int n = static_cast<int>(c.x.rows());
-    const auto cl = forcehet::find_contacts(c.x, c.r, c.box, forcehet::PotentialKind::harmonic, 1.0);
+    const auto cl =
+        forcehet::find_contacts(c.x, c.r, c.box, forcehet::PotentialKind::harmonic, 1.0);
     REQUIRE(cl.size() == static_cast<std::size_t>(6 * n));
     for (std::size_t q = 0; q < cl.size(); ++q) {
       CHECK(cl.force[q] == Approx(1.3661713706e-3).epsilon(1e-9));

@@ -53,8 +53,7 @@ Scene fcc_scene(int cells, double phi) {
 Positions forces_of(const Scene& s, const Positions& x) {
   const std::vector<Pair> pairs = brute_force_pairs(x, s.radii, s.box, 0.0);
   Positions f(x.rows(), 3);
-  pair_forces(Harmonic{1.0}, pairs, x.data(), s.radii.data(), f.data(),
-              static_cast<int>(x.rows()));
+  pair_forces(Harmonic{1.0}, pairs, x.data(), s.radii.data(), f.data(), static_cast<int>(x.rows()));
   return f;
 }
 

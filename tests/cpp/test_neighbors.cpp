@@ -136,7 +136,8 @@ TEST_CASE("cell list equals brute force and a naive all-images loop", "[neighbor
 }
 
 TEST_CASE("fcc with one cell: 4 particles, 12 images of the other 3 each", "[neighbors]") {
-  const double a = std::cbrt(std::sqrt(2.0) * std::acos(-1.0) / 6.0 / 0.742);  // nearest-neighbour distance
+  const double a =
+      std::cbrt(std::sqrt(2.0) * std::acos(-1.0) / 6.0 / 0.742);  // nearest-neighbour distance
   const double side = a * std::sqrt(2.0);
   const double basis[4][3] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
   Positions x(4, 3);

@@ -21,7 +21,7 @@ TEST_CASE("contact angles of a hand-built star", "[observables]") {
   CHECK(h[0] + h[1] + h[3] == 0);
   CHECK(h[2] == 2);  // 90 degrees: [72, 108)
   CHECK(h[4] == 1);  // 180 goes into the last bin
-  keep[2] = 0;  // drop particle 2: only the pair (1, 3) at 180 degrees is left
+  keep[2] = 0;       // drop particle 2: only the pair (1, 3) at 180 degrees is left
   const auto h2 = contact_angle_histogram(ci, cj, n, keep, 5);
   CHECK(h2[4] == 1);
   CHECK(h2[0] + h2[1] + h2[2] + h2[3] == 0);

@@ -65,8 +65,8 @@ double strained_energy(const Pot& pot, const std::vector<Pair>& pairs, const Pos
                        const Eigen::VectorXd& r, const forcehet::Mat3& eps) {
   double e = 0.0;
   for (const Pair& p : pairs) {
-    const Vec3 b = (forcehet::Mat3::Identity() + eps) *
-                   ((x.row(p.j) - x.row(p.i)).transpose() + p.shift);
+    const Vec3 b =
+        (forcehet::Mat3::Identity() + eps) * ((x.row(p.j) - x.row(p.i)).transpose() + p.shift);
     const double dij = r[p.i] + r[p.j];
     if (b.norm() < dij) e += pot.energy(b.norm(), dij);
   }
@@ -100,8 +100,8 @@ void check_pair_loop(const Pot& pot, const Scene& s) {
     for (int b = 0; b < 3; ++b) {
       forcehet::Mat3 eps = forcehet::Mat3::Zero();
       eps(a, b) = h;
-      const double de = strained_energy(pot, pairs, s.x, s.r, eps) -
-                        strained_energy(pot, pairs, s.x, s.r, -eps);
+      const double de =
+          strained_energy(pot, pairs, s.x, s.r, eps) - strained_energy(pot, pairs, s.x, s.r, -eps);
       CHECK(ev.virial(a, b) ==
             Approx(-de / (2 * h)).epsilon(1e-6).margin(1e-9 * ev.virial.cwiseAbs().maxCoeff()));
     }
@@ -160,8 +160,7 @@ TEST_CASE("pair loop: forces, third law and virial, periodic and small boxes", "
   }
 }
 
-TEST_CASE("ForceField keeps agreeing with a fresh evaluation as particles move",
-          "[potentials]") {
+TEST_CASE("ForceField keeps agreeing with a fresh evaluation as particles move", "[potentials]") {
   Scene s = random_scene(11, 60, {3.5, 3.5, 3.5}, {true, true, true});
   forcehet::ForceField<Harmonic> ff(Harmonic{1.0}, s.r, s.box, 0.1);
   std::mt19937_64 rng(12);
@@ -177,6 +176,6 @@ TEST_CASE("ForceField keeps agreeing with a fresh evaluation as particles move",
     CHECK((f - f_ref).cwiseAbs().maxCoeff() < 1e-12);
   }
   CHECK(ff.evaluations() == 40);
-  CHECK(ff.list_builds() > 1);       // the drift crossed half the skin
-  CHECK(ff.list_builds() < 40);      // but not at every step
+  CHECK(ff.list_builds() > 1);   // the drift crossed half the skin
+  CHECK(ff.list_builds() < 40);  // but not at every step
 }

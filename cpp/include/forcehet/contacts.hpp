@@ -14,12 +14,12 @@ namespace forcehet {
 /// Contacts as structure-of-arrays, one entry per (pair, image) with r < d_ij.
 struct ContactList {
   std::vector<int> i, j;
-  std::vector<double> force;    ///< normal force magnitude F_ij > 0 (units k d0)
-  std::vector<double> overlap;  ///< d_ij - r > 0 (units d0)
-  std::vector<double> distance; ///< r (units d0)
+  std::vector<double> force;             ///< normal force magnitude F_ij > 0 (units k d0)
+  std::vector<double> overlap;           ///< d_ij - r > 0 (units d0)
+  std::vector<double> distance;          ///< r (units d0)
   std::vector<double> contact_distance;  ///< d_ij = r_i + r_j
-  Positions normal;             ///< unit vector n_ij from i towards j, (C x 3)
-  Positions branch;             ///< branch vector r_ij = r n_ij, (C x 3)
+  Positions normal;                      ///< unit vector n_ij from i towards j, (C x 3)
+  Positions branch;                      ///< branch vector r_ij = r n_ij, (C x 3)
   std::size_t size() const { return i.size(); }
 };
 

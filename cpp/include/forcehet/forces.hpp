@@ -17,10 +17,10 @@ namespace forcehet {
 
 /// What one evaluation measured besides the forces.
 struct Evaluation {
-  double energy = 0.0;        ///< total potential energy E
-  Mat3 virial = Mat3::Zero(); ///< sum over contacts of F_ij n_ij (x) r_ij  (= V sigma)
-  long contacts = 0;          ///< pairs with r < d_ij (a self-image pair counts once)
-  double force_sum = 0.0;     ///< sum of contact force magnitudes
+  double energy = 0.0;         ///< total potential energy E
+  Mat3 virial = Mat3::Zero();  ///< sum over contacts of F_ij n_ij (x) r_ij  (= V sigma)
+  long contacts = 0;           ///< pairs with r < d_ij (a self-image pair counts once)
+  double force_sum = 0.0;      ///< sum of contact force magnitudes
   double mean_contact_force() const { return contacts ? force_sum / contacts : 0.0; }
 };
 

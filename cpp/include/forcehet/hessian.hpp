@@ -22,9 +22,9 @@ struct Hessian {
   /// (3 n_kept) x (3 n_kept), both triangles stored, compressed; row 3 a + c is component c
   /// of kept particle a. Symmetric, so its CSC arrays are also its CSR arrays.
   SparseMatrix matrix;
-  std::vector<int> kept;  ///< original index of each kept particle (ascending)
-  long contacts = 0;      ///< contacts between kept particles that entered the matrix
-  long self_contacts = 0; ///< contacts of a kept particle with its own image (no entry)
+  std::vector<int> kept;   ///< original index of each kept particle (ascending)
+  long contacts = 0;       ///< contacts between kept particles that entered the matrix
+  long self_contacts = 0;  ///< contacts of a kept particle with its own image (no entry)
 };
 
 /// Assemble the Hessian of positions x (N x 3) with the given radii in the box, for the pair
@@ -32,8 +32,8 @@ struct Hessian {
 /// contacts are removed iteratively first (contacts::find_rattlers) and their rows dropped;
 /// otherwise every particle is kept (a particle without contacts then has 3 zero modes).
 /// Throws InvalidArgument when no contact is left.
-Hessian build_hessian(ConstPositionsRef x, ConstVectorRef radii, const Box& box,
-                      PotentialKind kind, double k, bool remove_rattlers = true);
+Hessian build_hessian(ConstPositionsRef x, ConstVectorRef radii, const Box& box, PotentialKind kind,
+                      double k, bool remove_rattlers = true);
 
 /// The 3x3 stiffness block K = V'' n n^T + (V'/r) (I - n n^T) of one contact; the Hessian
 /// has -K off the diagonal and +K on it. dv = V'(r), d2v = V''(r).

@@ -52,11 +52,11 @@ struct MdParams {
   std::uint64_t seed = 0;    ///< seed of the Langevin noise
   long max_steps = 10000;
   bool stop_when_static = false;  ///< stop at the static criterion below (the quench)
-  double ftol = 1e-10;       ///< static: max |F_i| <= ftol <F> ...
-  double force_tol = 0.0;    ///< ... or, when > 0, max |F_i| <= force_tol (units k d0)
-  double ke_tol = 0.0;       ///< static also needs K / N <= ke_tol (k d0^2); 0: F_tol^2 / k
+  double ftol = 1e-10;            ///< static: max |F_i| <= ftol <F> ...
+  double force_tol = 0.0;         ///< ... or, when > 0, max |F_i| <= force_tol (units k d0)
+  double ke_tol = 0.0;            ///< static also needs K / N <= ke_tol (k d0^2); 0: F_tol^2 / k
   long progress_every = 1000;
-  long record_every = 0;     ///< > 0: record (step, E, K) every so many steps
+  long record_every = 0;  ///< > 0: record (step, E, K) every so many steps
 
   void validate(double dt_limit) const {
     require(std::isfinite(dt) && dt > 0.0 && dt < dt_limit,

@@ -52,13 +52,13 @@ struct FireParams {
   double dt_start = 0.1;
   double dt_max = 0.5;
   double dt_min = 0.002;
-  long n_delay = 20;          ///< steps with P > 0 before dt may grow
+  long n_delay = 20;  ///< steps with P > 0 before dt may grow
   double f_inc = 1.1;
   double f_dec = 0.5;
   double alpha_start = 0.25;
   double f_alpha = 0.99;
-  long n_negative_max = 2000; ///< consecutive P <= 0 steps before giving up
-  bool initial_delay = true;  ///< no dt decrease during the first n_delay steps
+  long n_negative_max = 2000;  ///< consecutive P <= 0 steps before giving up
+  bool initial_delay = true;   ///< no dt decrease during the first n_delay steps
 
   void validate() const {
     require(dt_start > 0.0 && dt_max >= dt_start && dt_min > 0.0 && dt_min <= dt_start,
@@ -74,10 +74,10 @@ struct FireParams {
 /// derivative F . d (forces only: no energy differences, which lose all precision near
 /// convergence).
 struct CgParams {
-  double line_tol = 0.1;      ///< accept when |F.d| <= line_tol * |F0.d|
-  long line_max = 20;         ///< secant iterations per line search
-  double max_move = 0.05;     ///< largest displacement of a trial step, units d0
-  long restart_every = 0;     ///< > 0: steepest-descent restart every so many iterations
+  double line_tol = 0.1;   ///< accept when |F.d| <= line_tol * |F0.d|
+  long line_max = 20;      ///< secant iterations per line search
+  double max_move = 0.05;  ///< largest displacement of a trial step, units d0
+  long restart_every = 0;  ///< > 0: steepest-descent restart every so many iterations
 
   void validate() const {
     require(line_tol > 0.0 && line_tol < 1.0, "cg: line_tol must be in (0, 1)");
@@ -107,8 +107,8 @@ inline void check_finite(const Evaluation& ev, double e_limit, long step) {
   if (!std::isfinite(ev.energy))
     throw NumericalError("minimiser: energy is not finite at step " + std::to_string(step));
   if (ev.energy > e_limit)
-    throw NumericalError("minimiser: energy ran away (" + std::to_string(ev.energy) +
-                         ") at step " + std::to_string(step));
+    throw NumericalError("minimiser: energy ran away (" + std::to_string(ev.energy) + ") at step " +
+                         std::to_string(step));
 }
 
 /// Forces turn NaN when two centres coincide (the normal n_ij is undefined there).
@@ -118,7 +118,9 @@ inline void check_forces(double fmax, long step) {
                          " (two particles at the same centre?)");
 }
 
-inline double energy_limit(double e0, int n) { return 1e6 * std::max(e0, 1e-12 * n) + 1e-300; }
+inline double energy_limit(double e0, int n) {
+  return 1e6 * std::max(e0, 1e-12 * n) + 1e-300;
+}
 
 template <class FF>
 void finish(MinimizeResult& r, FF& ff, ConstPositionsRef x, const Evaluation& ev, double fmax,
@@ -234,7 +236,7 @@ MinimizeResult minimize_cg(FF& ff, PositionsRef x, const StopCriteria& stop,
   while (!r.converged && step < stop.max_steps) {
     ++step;
     double g0 = (f.array() * d.array()).sum();  // -dE/dalpha at alpha = 0
-    if (g0 <= 0.0) {  // not a descent direction: restart along the force
+    if (g0 <= 0.0) {                            // not a descent direction: restart along the force
       d = f;
       g0 = f.squaredNorm();
     }

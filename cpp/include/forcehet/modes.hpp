@@ -33,11 +33,11 @@ bool have_cholmod();
 std::string blas_vendor();
 
 struct ModesOptions {
-  int nev = 20;          ///< number of modes wanted, 1 <= nev <= dim - 4
-  int ncv = 0;           ///< Lanczos basis size; 0: max(2 nev + 1, nev + 20), capped at dim - 3
-  double sigma = 0.0;    ///< shift (< 0); 0: -1e-4 times the mean diagonal entry of H
-  int maxit = 1000;      ///< Lanczos restarts
-  double tol = 1e-10;    ///< relative tolerance of the Ritz values of the inverted operator
+  int nev = 20;        ///< number of modes wanted, 1 <= nev <= dim - 4
+  int ncv = 0;         ///< Lanczos basis size; 0: max(2 nev + 1, nev + 20), capped at dim - 3
+  double sigma = 0.0;  ///< shift (< 0); 0: -1e-4 times the mean diagonal entry of H
+  int maxit = 1000;    ///< Lanczos restarts
+  double tol = 1e-10;  ///< relative tolerance of the Ritz values of the inverted operator
   Factorization factorization = Factorization::ldlt;
   Ordering ordering = Ordering::amd;
   bool deflate_translations = true;
@@ -45,19 +45,19 @@ struct ModesOptions {
 };
 
 struct ModesResult {
-  Eigen::VectorXd eigenvalues;   ///< ascending, nev entries (lambda = omega^2)
-  Eigen::MatrixXd eigenvectors;  ///< dim x nev, orthonormal columns
-  Eigen::VectorXd participation; ///< (sum_i |u_i|^2)^2 / (n sum_i |u_i|^4) per mode
-  Eigen::VectorXd residual;      ///< ||H u - lambda u|| per mode (u of unit norm)
+  Eigen::VectorXd eigenvalues;    ///< ascending, nev entries (lambda = omega^2)
+  Eigen::MatrixXd eigenvectors;   ///< dim x nev, orthonormal columns
+  Eigen::VectorXd participation;  ///< (sum_i |u_i|^2)^2 / (n sum_i |u_i|^4) per mode
+  Eigen::VectorXd residual;       ///< ||H u - lambda u|| per mode (u of unit norm)
   double sigma = 0.0;
   int ncv = 0;
   long iterations = 0;
-  long operations = 0;           ///< solves with the factorisation
+  long operations = 0;              ///< solves with the factorisation
   double factor_seconds = 0.0;      ///< wall clock
   double solve_seconds = 0.0;       ///< wall clock, Lanczos with its solves
   double factor_cpu_seconds = 0.0;  ///< processor time (std::clock)
   double solve_cpu_seconds = 0.0;
-  long factor_nonzeros = 0;      ///< nonzeros of the factor L (memory of the factorisation)
+  long factor_nonzeros = 0;  ///< nonzeros of the factor L (memory of the factorisation)
   std::string factorization;
 };
 

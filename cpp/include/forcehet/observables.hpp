@@ -19,8 +19,7 @@ namespace forcehet {
 /// 180 / nbins on [0, 180], an angle of exactly 180 going into the last bin.
 /// Returns nbins counts; their sum is sum_i z_i (z_i - 1) / 2 over kept particles.
 std::vector<long long> contact_angle_histogram(const std::vector<int>& ci,
-                                               const std::vector<int>& cj,
-                                               ConstPositionsRef normal,
+                                               const std::vector<int>& cj, ConstPositionsRef normal,
                                                const std::vector<char>& keep, int nbins);
 
 /// Histogram of centre distances r < r_max over unordered pairs (i < j) of particles with

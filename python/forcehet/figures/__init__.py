@@ -23,9 +23,18 @@ def draw_all(store, out) -> dict:
     data = StudyData(store)
     out = Path(out)
     paths, skipped, fits = [], [], {}
-    for name, fn in (("fig1", fig1), ("fig2", fig2), ("fig3", fig3), ("fig4", fig4),
-                     ("fig5", fig5), ("fig6", fig6), ("fig7", fig7), ("fig8", fig8),
-                     ("fig9", fig9), ("fig10", fig10)):
+    for name, fn in (
+        ("fig1", fig1),
+        ("fig2", fig2),
+        ("fig3", fig3),
+        ("fig4", fig4),
+        ("fig5", fig5),
+        ("fig6", fig6),
+        ("fig7", fig7),
+        ("fig8", fig8),
+        ("fig9", fig9),
+        ("fig10", fig10),
+    ):
         try:
             result = fn(data, out)
         except (KeyError, ValueError, IndexError) as err:
@@ -38,5 +47,11 @@ def draw_all(store, out) -> dict:
     return {"paths": paths, "fits": fits, "skipped": skipped, "data": data}
 
 
-__all__ = ["StudyData", "delta_z_table", "draw_all", "peak_table", "relative_table",
-           "weak_regime_slope"]
+__all__ = [
+    "StudyData",
+    "delta_z_table",
+    "draw_all",
+    "peak_table",
+    "relative_table",
+    "weak_regime_slope",
+]

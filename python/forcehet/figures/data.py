@@ -26,8 +26,10 @@ class StudyData:
     def records(self, group: str, label: str) -> list:
         """Every record (all seeds) of one group and label, in seed order."""
         prefix = f"{group}/{label}/"
-        keys = sorted((k for k in self.keys if k.startswith(prefix)),
-                      key=lambda k: int(k.rsplit("seed", 1)[-1]))
+        keys = sorted(
+            (k for k in self.keys if k.startswith(prefix)),
+            key=lambda k: int(k.rsplit("seed", 1)[-1]),
+        )
         return [self._read(k) for k in keys]
 
     def _read(self, key):

@@ -13,8 +13,11 @@ from .style import figure, save
 
 def sediment_phi_table(data) -> dict:
     """label -> (delta N / N, mean depth-averaged phi, standard error)."""
-    return {lab: (LABELS[lab],) + data.mean("iii", lab, "phi_bulk")
-            for lab in data.labels("iii") if lab in LABELS}
+    return {
+        lab: (LABELS[lab], *data.mean("iii", lab, "phi_bulk"))
+        for lab in data.labels("iii")
+        if lab in LABELS
+    }
 
 
 def fig7(data, out):
@@ -55,8 +58,9 @@ def fig8(data, out):
         pf = pooled_pf(data, "fig8", lab)
         ax[0, 0].plot(pf["pf_lin_centres"], pf["pf_lin_density"], style, label=name)
         if "g_r" in obs[0]:
-            ax[0, 1].plot(obs[0]["r_centres"], np.mean([o["g_r"] for o in obs], axis=0), style,
-                          label=name)
+            ax[0, 1].plot(
+                obs[0]["r_centres"], np.mean([o["g_r"] for o in obs], axis=0), style, label=name
+            )
         t, p = mean_theta(obs)
         ax[0, 2].plot(t, p, style, label=name)
     ax[0, 0].set_xlabel(r"$f = F / \langle F \rangle$")

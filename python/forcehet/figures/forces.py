@@ -28,8 +28,15 @@ def pf_panel(ax, data, group: str, log: bool, labels=None, extra=()):
         pf = pooled_pf(data, g, lab)
         if pf is not None:
             key = "log" if log else "lin"
-            ax.plot(pf[f"pf_{key}_centres"], pf[f"pf_{key}_density"], style, ms=3, color="k",
-                    label=lab, mfc="none")
+            ax.plot(
+                pf[f"pf_{key}_centres"],
+                pf[f"pf_{key}_density"],
+                style,
+                ms=3,
+                color="k",
+                label=lab,
+                mfc="none",
+            )
     ax.set_xlabel(r"$f = F / \langle F \rangle$")
     ax.set_ylabel(r"$P(f)$")
     if log:
@@ -60,16 +67,27 @@ def fig5(data, out):
     fig, ax = figure(ncols=2)
     pf_panel(ax[0, 0], data, "i", log=False, labels=labels, extra=extra)
     ax[0, 0].set_title("(a) protocol (i)")
-    pf_panel(ax[0, 1], data, "i", log=True,
-             labels=[lab for lab in ("C2", "C4", "C6", "C8", "C10", "C12") if lab in labels],
-             extra=extra)
+    pf_panel(
+        ax[0, 1],
+        data,
+        "i",
+        log=True,
+        labels=[lab for lab in ("C2", "C4", "C6", "C8", "C10", "C12") if lab in labels],
+        extra=extra,
+    )
     ax[0, 1].set_title("(b)")
     table = peak_table(data, "i")
     inset = ax[0, 0].inset_axes([0.62, 0.2, 0.35, 0.35])
     fp = np.array([t["f_peak"] for t in table.values()])
     s = np.array([t["s"] for t in table.values()])
-    inset.errorbar(1 - fp, s, xerr=[t["f_peak_err"] for t in table.values()],
-                   yerr=[t["s_err"] for t in table.values()], fmt="o", ms=2)
+    inset.errorbar(
+        1 - fp,
+        s,
+        xerr=[t["f_peak_err"] for t in table.values()],
+        yerr=[t["s_err"] for t in table.values()],
+        fmt="o",
+        ms=2,
+    )
     inset.set_xlabel(r"$1 - f_{\rm peak}$", fontsize=6)
     inset.set_ylabel("s", fontsize=6)
     inset.tick_params(labelsize=5)
@@ -87,8 +105,9 @@ def fig4(data, out, grid: int = 16):
         recs = data.records("i", lab)
         if recs:
             packings = [r.packing for r in recs]
-            maps[lab] = stress_map(packings, axis=2, grid=(grid, grid),
-                                   p_reference=fcc_pressure(packings[0].phi))
+            maps[lab] = stress_map(
+                packings, axis=2, grid=(grid, grid), p_reference=fcc_pressure(packings[0].phi)
+            )
     fig, ax = figure(ncols=2, width=3.2, height=3.0)
     vmax = max((np.abs(m["map"]).max() for m in maps.values()), default=1.0)
     im = None

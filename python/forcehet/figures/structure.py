@@ -21,8 +21,11 @@ def pooled_pz(observables: list) -> tuple:
 
 def delta_z_table(data, group: str) -> dict:
     """delta N / N -> (mean delta z, standard error) over seeds, per label."""
-    return {lab: (LABELS[lab],) + data.mean(group, lab, "delta_z") for lab in data.labels(group)
-            if lab in LABELS}
+    return {
+        lab: (LABELS[lab], *data.mean(group, lab, "delta_z"))
+        for lab in data.labels(group)
+        if lab in LABELS
+    }
 
 
 def slope_through_zero(x, y) -> tuple:
@@ -80,8 +83,12 @@ def _dz_panel(ax, data, group):
     fit = weak_regime_slope(data, group)
     if np.isfinite(fit["slope"]):
         x = np.linspace(0, max(LABELS[lab] for lab in WEAK_LABELS), 20)
-        ax.plot(x, fit["slope"] * x, "k--",
-                label=f"C1-C7: delta z = {fit['slope']:.1f} delta N/N (R^2 = {fit['r2']:.3f})")
+        ax.plot(
+            x,
+            fit["slope"] * x,
+            "k--",
+            label=f"C1-C7: delta z = {fit['slope']:.1f} delta N/N (R^2 = {fit['r2']:.3f})",
+        )
     ax.set_xlabel(r"$\delta N / N$")
     ax.set_ylabel(r"$\delta z = 12 - z$")
     ax.legend()

@@ -7,22 +7,30 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")  # figures are files; no display is needed or assumed
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
-plt.rcParams.update({
-    "figure.dpi": 110,
-    "savefig.dpi": 150,
-    "font.size": 9,
-    "axes.labelsize": 10,
-    "legend.fontsize": 7,
-    "lines.linewidth": 1.2,
-})
+plt.rcParams.update(
+    {
+        "figure.dpi": 110,
+        "savefig.dpi": 150,
+        "font.size": 9,
+        "axes.labelsize": 10,
+        "legend.fontsize": 7,
+        "lines.linewidth": 1.2,
+    }
+)
 
 
 def figure(ncols: int = 1, nrows: int = 1, width: float = 3.6, height: float = 2.8, **kw):
     """A figure with a grid of axes sized for a journal column per panel."""
-    return plt.subplots(nrows, ncols, figsize=(width * ncols, height * nrows),
-                        constrained_layout=True, squeeze=False, **kw)
+    return plt.subplots(
+        nrows,
+        ncols,
+        figsize=(width * ncols, height * nrows),
+        constrained_layout=True,
+        squeeze=False,
+        **kw,
+    )
 
 
 def save(fig, out: Path, name: str) -> list:

@@ -49,12 +49,12 @@ def fig9(data, out, bins: int = 24):
     colours = label_colours(recs)
     for lab, o in recs.items():
         n_modes = 3 * (int(o["n"]) - int(o["n_rattlers"]))
-        a.plot(centres, density_of_states(o["omega"], n_modes, edges), color=colours[lab],
-               label=lab)
+        a.plot(
+            centres, density_of_states(o["omega"], n_modes, edges), color=colours[lab], label=lab
+        )
     if ref is not None and "omega" in ref.observables:
         o = ref.observables
-        a.plot(centres, density_of_states(o["omega"], 3 * int(o["n"]), edges), "k--",
-               label="fcc")
+        a.plot(centres, density_of_states(o["omega"], 3 * int(o["n"]), edges), "k--", label="fcc")
     a.set_xlabel(r"$\omega$ ($\sqrt{k/m}$)")
     a.set_ylabel(r"$D(\omega)$ (per mode)")
     a.set_title(r"Protocol (i): low-$\omega$ $D(\omega)$")
@@ -73,10 +73,13 @@ def relative_table(data, group="i") -> dict:
     for lab in data.labels(group):
         obs = data.observables(group, lab)
         dz = np.mean([o["delta_z"] for o in obs])
-        row = {"delta_z": float(dz),
-               "d_p": float(np.mean([o["pressure"] for o in obs]) / r["pressure"] - 1.0),
-               "d_epsilon": float(np.mean([o["energy_per_particle"] for o in obs])
-                                  / r["energy_per_particle"] - 1.0)}
+        row = {
+            "delta_z": float(dz),
+            "d_p": float(np.mean([o["pressure"] for o in obs]) / r["pressure"] - 1.0),
+            "d_epsilon": float(
+                np.mean([o["energy_per_particle"] for o in obs]) / r["energy_per_particle"] - 1.0
+            ),
+        }
         om = [o["omega_min"] for o in obs if "omega_min" in o]
         if om and "omega_min" in r:
             row["d_omega"] = float(np.mean(om) / r["omega_min"] - 1.0)
@@ -95,8 +98,11 @@ def fig10(data, out):
     fig, ax = figure()
     a = ax[0, 0]
     fits = {}
-    styles = {"d_omega": ("o", "none", r"$\Delta\omega$"), "d_p": ("s", None, r"$\Delta p$"),
-              "d_epsilon": ("o", None, r"$\Delta\epsilon$")}
+    styles = {
+        "d_omega": ("o", "none", r"$\Delta\omega$"),
+        "d_p": ("s", None, r"$\Delta p$"),
+        "d_epsilon": ("o", None, r"$\Delta\epsilon$"),
+    }
     for key, (marker, face, name) in styles.items():
         rows = [(t["delta_z"], abs(t[key])) for lab, t in table.items() if key in t]
         if not rows:
@@ -104,16 +110,21 @@ def fig10(data, out):
         x, y = np.array(rows).T
         kw = {"mfc": face} if face else {}
         a.loglog(x, y, marker, ms=4, label=name, **kw)
-        weak = [(t["delta_z"], abs(t[key])) for lab, t in table.items()
-                if key in t and lab in WEAK_LABELS and t["delta_z"] > 0]
+        weak = [
+            (t["delta_z"], abs(t[key]))
+            for lab, t in table.items()
+            if key in t and lab in WEAK_LABELS and t["delta_z"] > 0
+        ]
         if len(weak) >= 2:
             wx, wy = np.array(weak).T
             for expo in (1, 2):
                 law = power_law_fit(wx, wy, expo)
                 fits[f"{key}_exp{expo}"] = law.amplitude
             xs = np.geomspace(x[x > 0].min(), x.max(), 20) if np.any(x > 0) else x
-            best = min((1, 2), key=lambda e: np.sum((np.log(power_law_fit(wx, wy, e)(wx))
-                                                     - np.log(wy)) ** 2))
+            best = min(
+                (1, 2),
+                key=lambda e: np.sum((np.log(power_law_fit(wx, wy, e)(wx)) - np.log(wy)) ** 2),
+            )
             a.loglog(xs, power_law_fit(wx, wy, best)(xs), "k-", lw=0.8)
             fits[f"{key}_best_exponent"] = best
     a.set_xlabel(r"$\delta z$")
