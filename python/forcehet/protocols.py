@@ -122,6 +122,14 @@ def _choose(cells, fraction, label, phi, seed):
     return crystal, selected, params
 
 
+#: Default minimisers per regime, the fastest to the default tolerance measured in
+#: docs/tradeoffs.md: CG for crystal-like packings (fewest seconds per decade of tolerance),
+#: L-BFGS for amorphous ones (near jamming FIRE does not reach 1e-10 in 1e5 steps; L-BFGS
+#: needs 3.9x fewer evaluations than CG on A2).
+CRYSTAL_METHOD = "cg"
+AMORPHOUS_METHOD = "lbfgs"
+
+
 def vacancies(
     cells,
     fraction: float | None = None,
@@ -129,7 +137,7 @@ def vacancies(
     label: str | None = None,
     phi: float = 0.742,
     seed: int,
-    method: str = "fire",
+    method: str = CRYSTAL_METHOD,
     ftol: float = DEFAULT_FTOL,
     **minimize_kwargs,
 ) -> ProtocolResult:
@@ -162,7 +170,7 @@ def bidisperse(
     shrink: float = 0.10,
     phi: float = 0.742,
     seed: int,
-    method: str = "fire",
+    method: str = CRYSTAL_METHOD,
     ftol: float = DEFAULT_FTOL,
     **minimize_kwargs,
 ) -> ProtocolResult:
@@ -196,7 +204,7 @@ def amorphous(
     phi: float,
     *,
     seed: int,
-    method: str = "fire",
+    method: str = AMORPHOUS_METHOD,
     ftol: float = DEFAULT_FTOL,
     **minimize_kwargs,
 ) -> ProtocolResult:
