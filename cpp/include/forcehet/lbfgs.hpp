@@ -24,8 +24,8 @@
 namespace forcehet {
 
 struct LbfgsParams {
-  long memory = 10;             ///< (s, y) pairs kept
-  double max_move = 0.05;       ///< largest displacement of any particle in one step, units d0
+  long memory = 5;         ///< (s, y) pairs kept; 5 was fastest near jamming (docs/tradeoffs.md)
+  double max_move = 0.05;  ///< largest displacement of any particle in one step, units d0
   double initial_step = 0.02;   ///< first step x += initial_step F (units 1/k) with no memory
   double energy_slack = 1e-12;  ///< accept a step if E_new <= E_old + energy_slack |E_old|
   long max_backtracks = 30;     ///< halvings of a rejected step before giving up ("stalled")
