@@ -24,8 +24,9 @@ from .potential import check_potential
 #: Relative force tolerance: max net force <= 1e-10 of the mean contact force. At phi = 0.742
 #: this is about 1e-13 k d0, where the contact set and P(f) no longer change.
 DEFAULT_FTOL = 1e-10
-#: Neighbour-list skin in units of d0 (list rebuilt when a particle moved skin / 2).
-DEFAULT_SKIN = 0.1
+#: Neighbour-list skin in units of d0 (list rebuilt when a particle moved skin / 2); 0.3 is
+#: the fastest measured on protocol (i) C6 (docs/tradeoffs.md, docs/performance.md).
+DEFAULT_SKIN = 0.3
 METHODS = ("fire", "cg", "lbfgs", "md")
 
 
@@ -186,6 +187,7 @@ def minimize(
             potential=potential,
             k=k,
             progress=progress,
+            progress_every=progress_every,
             **md_options,
         )
     if md_options:

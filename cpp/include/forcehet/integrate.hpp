@@ -175,7 +175,11 @@ MdResult run_md(FF& ff, PositionsRef x, PositionsRef v, const MdParams& p, doubl
   r.max_force = max_force(f);
   r.mean_contact_force = ev.mean_contact_force();
   r.contacts = ev.contacts;
-  r.virial = ev.virial;
+  {
+    // compute() leaves the virial out of the per-step loop; one extra pass gives it here.
+    Positions f_end(x.rows(), 3);
+    r.virial = ff.compute_with_virial(x, f_end).virial;
+  }
   r.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
