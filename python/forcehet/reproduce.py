@@ -8,6 +8,8 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
+import numpy as np
+
 from . import __version__
 from .plan import jobs as plan_jobs
 from .plan import scale as get_scale
@@ -22,6 +24,24 @@ def _progress(total: int, quiet: bool, desc: str):
     from tqdm import tqdm
 
     return tqdm(total=total, desc=desc, disable=quiet, unit="config", smoothing=0.1)
+
+
+#: Rough relative cost per particle of a job kind (measured on the quick scale): the dynamics
+#: runs and the amorphous packings near jamming take far longer than a crystal quench.
+_KIND_COST = {
+    "sediment_amorphous": 40.0,
+    "sediment": 10.0,
+    "glass": 10.0,
+    "melted_crystal": 10.0,
+    "amorphous": 5.0,
+}
+
+
+def _cost_estimate(job) -> float:
+    p = job.params
+    cells = p.get("cells", 1)
+    n = p.get("n") or 4 * int(np.prod(np.broadcast_to(cells, (3,))))
+    return _KIND_COST.get(job.kind, 1.0) * n
 
 
 def compute(
@@ -41,6 +61,8 @@ def compute(
         todo = [j for j in todo if any(j.key.startswith(p) for p in only)]
     with Store(store_path, mode="a") as store:
         todo = [j for j in todo if j.key not in store]
+    # Longest first, so that the pool does not end waiting on one slow job.
+    todo.sort(key=_cost_estimate, reverse=True)
     log.info("%d configurations to compute", len(todo))
     bar = _progress(len(todo), quiet, f"reproduce {scale_name}")
     done = 0
