@@ -1,8 +1,11 @@
 """Every notebook executes (at the tiny scale), so they cannot rot."""
 
+import os
 from pathlib import Path
 
 import pytest
+
+import forcehet
 
 nbformat = pytest.importorskip("nbformat")
 nbclient = pytest.importorskip("nbclient")
@@ -15,6 +18,10 @@ def test_notebook_runs(path, tmp_path, monkeypatch):
     monkeypatch.setenv("FORCEHET_STORE", str(tmp_path / "study.h5"))
     monkeypatch.setenv("FORCEHET_SCALE", "tiny")
     monkeypatch.setenv("MPLBACKEND", "Agg")
+    # The kernel runs in another folder: point it at the forcehet this test imports (an
+    # installed one, or a developer's PYTHONPATH=python given relative to the checkout).
+    here = str(Path(forcehet.__file__).resolve().parent.parent)
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([here, os.environ.get("PYTHONPATH", "")]))
     nb = nbformat.read(path, as_version=4)
     nbclient.NotebookClient(
         nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
