@@ -144,8 +144,8 @@ def test_a2_jammed_and_a1_pressure_ten_times_higher():
 
 
 @pytest.mark.slow
-def test_a2_several_seeds_fire():
-    _check_a2([protocols.amorphous(2000, 0.64, seed=q) for q in range(2, 6)])
+def test_a2_several_more_seeds():
+    _check_a2([protocols.amorphous(2000, 0.64, seed=q, method="cg") for q in range(2, 7)])
 
 
 def test_unjammed_draw_is_reported_as_unjammed():
