@@ -196,3 +196,15 @@ def test_study_size_c6_on_one_core_within_60_s():
     assert r.params["n_initial"] == 16384 and r.params["n_removed"] == round(0.06 * 16384)
     assert r.minimization.converged and r.jammed
     assert cpu < 60.0, cpu
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(
+    raises=fh.ConvergenceWarning,
+    strict=True,
+    reason="known: FIRE reaches max_steps = 1e6 for A2 seed 5 at N = 2000 (max |F| 9e-7, "
+    "1.3e-3 <F>); CG converges (test_a2_several_more_seeds)",
+)
+def test_a2_fire_seed_5():
+    r = protocols.amorphous(2000, 0.64, seed=5)
+    assert r.jammed
