@@ -37,7 +37,7 @@ def fig7(data, out):
     ax[0, 0].set_ylabel(r"depth-averaged $\phi$")
     ax[0, 0].set_title("(a) protocol (iii)")
     labels = [lab for lab in data.labels("iii") if lab != "GA"]
-    _pz_panel(ax[0, 1], data, "iii", [("iii", "GA", "--s")])
+    _pz_panel(ax[0, 1], data, "iii", [("iii", "GA", "--s")], labels=labels)
     ax[0, 1].set_title("(b)")
     pf_panel(ax[1, 0], data, "iii", log=False, labels=labels, extra=[("iii", "GA", "--")])
     ax[1, 0].set_title("(c)")

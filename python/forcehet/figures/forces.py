@@ -77,7 +77,8 @@ def fig5(data, out):
     )
     ax[0, 1].set_title("(b)")
     table = peak_table(data, "i")
-    inset = ax[0, 0].inset_axes([0.62, 0.2, 0.35, 0.35])
+    ax[0, 0].legend(ncol=2, loc="upper left", fontsize=6, framealpha=0.6)
+    inset = ax[0, 0].inset_axes([0.64, 0.45, 0.33, 0.33])
     fp = np.array([t["f_peak"] for t in table.values()])
     s = np.array([t["s"] for t in table.values()])
     inset.errorbar(

@@ -47,8 +47,8 @@ def weak_regime_slope(data, group: str) -> dict:
     return {"slope": a, "r2": r2, "labels": len(weak)}
 
 
-def _pz_panel(ax, data, group, extra_groups=()):
-    labels = data.labels(group)
+def _pz_panel(ax, data, group, extra_groups=(), labels=None):
+    labels = data.labels(group) if labels is None else labels
     colours = label_colours(labels)
     for lab in labels:
         z, p = pooled_pz(data.observables(group, lab))
