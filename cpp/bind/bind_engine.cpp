@@ -226,7 +226,7 @@ void bind_engine(py::module_& m) {
   m.def("minimize", &minimize, py::arg("positions").noconvert(), py::arg("radii").noconvert(),
         py::arg("box").noconvert(), py::arg("periodic"), py::arg("method"), py::arg("potential"),
         py::arg("k"), py::arg("stop"), py::arg("skin"), py::arg("fire"), py::arg("cg"),
-        py::arg("progress") = py::none(), py::arg("lbfgs") = LbfgsParams(),
+        py::arg("progress") = py::none(), py::arg_v("lbfgs", LbfgsParams(), "LbfgsParams()"),
         "Minimise the energy in one call (GIL released). Returns a dict with new positions.");
 }
 
