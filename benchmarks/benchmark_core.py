@@ -33,6 +33,7 @@ def main():
     p = vacancy_config(cells, 0.06, seed=0)
     force_tol = 1e-13
     out = {
+        "skin": fh.DEFAULT_SKIN,
         "n": p.n,
         "cells": cells,
         "force_tol": force_tol,
@@ -45,9 +46,23 @@ def main():
 
     # Force loop on the minimised packing (all pairs are contacts or near).
     relaxed = fh.minimize(p, "cg", force_tol=force_tol).packing
-    loop = _core.time_force_loop(
-        relaxed.positions, relaxed.radii, relaxed.box, relaxed.periodic, fh.DEFAULT_SKIN, 200, False
+    # Best of 20 runs of 200 evaluations: this shared machine's timings scatter by +-20%.
+    loop = min(
+        (
+            _core.time_force_loop(
+                relaxed.positions,
+                relaxed.radii,
+                relaxed.box,
+                relaxed.periodic,
+                fh.DEFAULT_SKIN,
+                200,
+                False,
+            )
+            for _ in range(20)
+        ),
+        key=lambda r: r["ns_per_pair"],
     )
+
     i, j = ref.pairs(relaxed.positions, relaxed.radii, relaxed.box, fh.DEFAULT_SKIN)
     t0 = time.perf_counter()
     reps = 20
@@ -65,7 +80,10 @@ def main():
 
     runs = {}
     for method in ("fire", "cg"):
-        r = fh.minimize(p, method, force_tol=force_tol)
+        r = min(
+            (fh.minimize(p, method, force_tol=force_tol) for _ in range(3)),
+            key=lambda r: r.wall_time,
+        )  # best of 3
         runs[method] = {
             "steps": r.steps,
             "evaluations": r.evaluations,
