@@ -31,7 +31,9 @@ struct NoExternal {
   double add(const double*, const double*, double*, int) const { return 0.0; }
 };
 
-/// Pair energy, forces and virial of positions x over the pairs of `pairs`.
+/// Pair energy, forces and virial of positions x over the pairs of `pairs`: the plain loop,
+/// kept beside the grouped one below as the simple reference the tests compare against and
+/// for one-shot evaluations.
 ///
 /// x, f: N x 3 row-major arrays; f is overwritten. Units: k, d0 (physics.md).
 template <class Pot>

@@ -163,14 +163,9 @@ MinimizeResult minimize_lbfgs(FF& ff, PositionsRef x, const StopCriteria& stop,
     ev = trial;
     fmax = max_force(f);
     detail::check_forces(fmax, step);
-    if (stop.forces_converged(fmax, ev.mean_contact_force())) {
+    if (const char* why = detail::converged_by(stop, fmax, ev, e_old)) {
       r.converged = true;
-      r.stopped_by = "force";
-      break;
-    }
-    if (stop.etol > 0.0 && std::abs(ev.energy - e_old) <= stop.etol * std::abs(ev.energy)) {
-      r.converged = true;
-      r.stopped_by = "energy";
+      r.stopped_by = why;
       break;
     }
     if (!detail::report(progress, stop, step, ff.evaluations(), ev, fmax)) {

@@ -118,6 +118,16 @@ inline void check_forces(double fmax, long step) {
                          " (two particles at the same centre?)");
 }
 
+/// The stopping tests after an accepted step: "force", "energy" (only when etol > 0), or
+/// nullptr to go on.
+inline const char* converged_by(const StopCriteria& stop, double fmax, const Evaluation& ev,
+                                double e_before) {
+  if (stop.forces_converged(fmax, ev.mean_contact_force())) return "force";
+  if (stop.etol > 0.0 && std::abs(ev.energy - e_before) <= stop.etol * std::abs(ev.energy))
+    return "energy";
+  return nullptr;
+}
+
 inline double energy_limit(double e0, int n) {
   return 1e6 * std::max(e0, 1e-12 * n) + 1e-300;
 }
@@ -275,14 +285,9 @@ MinimizeResult minimize_cg(FF& ff, PositionsRef x, const StopCriteria& stop,
     f = ftrial;
     fmax = max_force(f);
     detail::check_forces(fmax, step);
-    if (stop.forces_converged(fmax, ev.mean_contact_force())) {
+    if (const char* why = detail::converged_by(stop, fmax, ev, e_before)) {
       r.converged = true;
-      r.stopped_by = "force";
-      break;
-    }
-    if (stop.etol > 0.0 && std::abs(ev.energy - e_before) <= stop.etol * std::abs(ev.energy)) {
-      r.converged = true;
-      r.stopped_by = "energy";
+      r.stopped_by = why;
       break;
     }
     const double beta_pr = (f.array() * (f - f_old).array()).sum() / f_old.squaredNorm();
