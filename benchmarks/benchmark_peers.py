@@ -7,7 +7,7 @@ LAMMPS: `min_modify norm max`, etol = 0; jax-md: the same test in its while loop
 
 - LAMMPS (PyPI `lammps`): `pair_style harmonic/cut` (E = k (rc - r)^2 for r < rc, exactly
   the model; no table, so no interpolation error), `min_style fire` (FIRE 2.0, parameters
-  set to forcehet's) and `min_style cg`, serial, neighbour skin 0.1, rebuilt every step
+  set to forcehet's) and `min_style cg`, serial, neighbour skin = forcehet's DEFAULT_SKIN, rebuilt
   when needed (`neigh_modify delay 0 every 1 check yes`).
 - jax-md on the CPU, 64-bit: `energy.soft_sphere_neighbor_list(alpha=2, epsilon=2,
   sigma=1)` (epsilon / alpha (1 - r / sigma)^alpha = (1 - r)^2), `minimize.fire_descent`
@@ -80,7 +80,7 @@ class Lammps:
             "mass 1 1.0",
             "pair_style harmonic/cut",
             f"pair_coeff 1 1 1.0 {d!r}",
-            "neighbor 0.1 bin",
+            f"neighbor {fh.DEFAULT_SKIN!r} bin",  # the same skin as forcehet
             "neigh_modify delay 0 every 1 check yes",
             "thermo_style custom step pe fmax fnorm",
             "thermo_modify norm no",  # after thermo_style, which resets it (lj: per atom)
