@@ -88,7 +88,9 @@ def _params(cls, given, name):
     return obj
 
 
-def stop_criteria(ftol: float, force_tol: float, max_steps: int, progress_every: int = 1000):
+def stop_criteria(
+    ftol: float, force_tol: float, max_steps: int, progress_every: int = 1000
+) -> _core.StopCriteria:
     """The core's StopCriteria from validated Python arguments."""
     stop = _core.StopCriteria()
     stop.ftol = real_number(ftol, "ftol", low=0.0, high=1.0, low_open=True, high_open=True)
@@ -99,8 +101,17 @@ def stop_criteria(ftol: float, force_tol: float, max_steps: int, progress_every:
 
 
 def make_result(
-    p: Packing, raw: dict, *, method, potential, k, ftol, force_tol, max_steps, extra=None
-):
+    p: Packing,
+    raw: dict,
+    *,
+    method: str,
+    potential: str,
+    k: float,
+    ftol: float,
+    force_tol: float,
+    max_steps: int,
+    extra: dict | None = None,
+) -> MinimizeResult:
     """MinimizeResult from the core's result dict; warns when it did not converge."""
     final = p.with_positions(raw["positions"])
     c = contacts(final, potential, k)

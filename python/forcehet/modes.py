@@ -78,7 +78,7 @@ def hessian(
     k: float = 1.0,
     remove_rattlers: bool = True,
     return_kept: bool = False,
-):
+) -> sp.csr_matrix | tuple:
     """The Hessian (dynamical matrix, unit masses) of p's contact network.
 
     Off-diagonal 3x3 block of a contact ij: -[V'' n n^T + (V'/r)(I - n n^T)]; diagonal blocks

@@ -72,7 +72,9 @@ def fcc_dynamical_matrix(q, a: float, k: float = 1.0, diameter: float = 1.0) -> 
     return np.einsum("...s,sij->...ij", w, K)
 
 
-def fcc_reference(phi: float, cells: int = 16, k: float = 1.0, diameter: float = 1.0):
+def fcc_reference(
+    phi: float, cells: int = 16, k: float = 1.0, diameter: float = 1.0
+) -> FccReference:
     """The fcc crystal's a, F, p, epsilon and omega_min at phi (module docstring).
 
     Args:
@@ -112,7 +114,9 @@ def fcc_reference(phi: float, cells: int = 16, k: float = 1.0, diameter: float =
     )
 
 
-def fcc_frequencies(phi: float, cells: int = 16, k: float = 1.0, diameter: float = 1.0):
+def fcc_frequencies(
+    phi: float, cells: int = 16, k: float = 1.0, diameter: float = 1.0
+) -> np.ndarray:
     """Every nonzero vibrational frequency of the nearest-neighbour fcc crystal of
     cells^3 cubic cells in its periodic box, exactly, ascending: 3 N - 3 values (N = 4 cells^3).
 

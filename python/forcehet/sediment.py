@@ -120,7 +120,7 @@ def volume_between(p: Packing, z_lo: float, z_hi: float) -> float:
     return float(np.sum(v[:, 1] - v[:, 0]))
 
 
-def phi_profile(p: Packing, base_z: float = 0.0, bin_width: float = 0.5, top=None):
+def phi_profile(p: Packing, base_z: float = 0.0, bin_width: float = 0.5, top=None) -> tuple:
     """Packing fraction in slabs of width bin_width from base_z up to top.
 
     Returns:
@@ -137,7 +137,7 @@ def phi_profile(p: Packing, base_z: float = 0.0, bin_width: float = 0.5, top=Non
     return 0.5 * (edges[1:] + edges[:-1]), np.diff(v) / (area * bin_width)
 
 
-def normal_stress_profile(p: Packing, z, potential: str = "harmonic", k: float = 1.0):
+def normal_stress_profile(p: Packing, z, potential: str = "harmonic", k: float = 1.0) -> np.ndarray:
     """sigma_zz(z) by the method of planes: the z-force that the contacts crossing each plane
     z transmit to the particles above it, per unit area (k / d0). Under gravity and static,
     it equals the weight above the plane per area."""
