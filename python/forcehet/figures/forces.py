@@ -113,10 +113,23 @@ def fig4(data, out, grid: int = 16):
     vmax = max((np.abs(m["map"]).max() for m in maps.values()), default=1.0)
     im = None
     for a, (lab, m) in zip(ax[0], maps.items()):
-        im = a.imshow(m["map"].T, origin="lower", cmap="Greys", vmin=-vmax, vmax=vmax)
-        a.set_title(f"{lab}: (p - p_fcc) / p_fcc, {m['n_realisations']} realisations")
-        a.set_xlabel("x (cells)")
-        a.set_ylabel("y (cells)")
+        box = data.records("i", lab)[0].packing.box
+        im = a.imshow(
+            m["map"].T,
+            origin="lower",
+            cmap="Greys",
+            vmin=-vmax,
+            vmax=vmax,
+            extent=(0.0, box[0], 0.0, box[1]),
+        )
+        a.set_title(f"{lab} ({m['n_realisations']} realisations)")
+        a.set_xlabel(r"$x / d_0$")
+        a.set_ylabel(r"$y / d_0$")
     if im is not None:
-        fig.colorbar(im, ax=ax[0].tolist(), shrink=0.8)
+        fig.colorbar(
+            im,
+            ax=ax[0].tolist(),
+            shrink=0.8,
+            label=r"$(p - p_{\rm fcc}) / p_{\rm fcc}$, averaged through $z$",
+        )
     return save(fig, out, "fig04_stress_maps")
