@@ -83,4 +83,21 @@ py::array_t<T> to_array1(const std::vector<T>& v) {
   return out;
 }
 
+/// The fields every run result shares (MinimizeResult, MdResult), as dict entries: one place
+/// that names them for Python (minimize.make_result and dynamics read these keys).
+template <class Result>
+void put_run_summary(py::dict& out, const Result& res) {
+  out["converged"] = res.converged;
+  out["stopped_by"] = res.stopped_by;
+  out["steps"] = res.steps;
+  out["evaluations"] = res.evaluations;
+  out["list_builds"] = res.list_builds;
+  out["energy"] = res.energy;
+  out["max_force"] = res.max_force;
+  out["mean_contact_force"] = res.mean_contact_force;
+  out["contacts"] = res.contacts;
+  out["virial"] = to_array(res.virial);
+  out["wall_time"] = res.wall_time;
+}
+
 }  // namespace forcehet::bind

@@ -84,17 +84,7 @@ py::tuple neighbor_pairs(const DoubleArray& positions, const DoubleArray& radii,
 py::dict result_dict(const MinimizeResult& res, DoubleArray positions) {
   py::dict out;
   out["positions"] = positions;
-  out["converged"] = res.converged;
-  out["stopped_by"] = res.stopped_by;
-  out["steps"] = res.steps;
-  out["evaluations"] = res.evaluations;
-  out["list_builds"] = res.list_builds;
-  out["energy"] = res.energy;
-  out["max_force"] = res.max_force;
-  out["mean_contact_force"] = res.mean_contact_force;
-  out["contacts"] = res.contacts;
-  out["virial"] = to_array(res.virial);
-  out["wall_time"] = res.wall_time;
+  put_run_summary(out, res);
   return out;
 }
 
