@@ -134,20 +134,26 @@ py::dict time_force_loop(const DoubleArray& positions, const DoubleArray& radii,
   if (repeats < 1) throw InvalidArgument("repeats must be >= 1");
   NeighborList list(skin);
   Positions f(x.rows(), 3);
-  double seconds = 0.0, cpu = 0.0, energy = 0.0;
+  double seconds = 0.0, cpu = 0.0, energy = 0.0, build = INFINITY;
   long contacts = 0;
   {
     py::gil_scoped_release release;
-    list.build(x, r, b);
+    for (int q = 0; q < 5; ++q) {  // best of 5: the list build alone
+      const auto b0 = std::chrono::steady_clock::now();
+      list.build(x, r, b);
+      build = std::min(
+          build, std::chrono::duration<double>(std::chrono::steady_clock::now() - b0).count());
+    }
     const Harmonic pot{1.0};
     const auto t0 = std::chrono::steady_clock::now();
     timespec c0{}, c1{};
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
     for (long q = 0; q < repeats; ++q) {
-      const Evaluation ev = with_virial ? pair_forces<true>(pot, list, x.data(), r.data(), f.data(),
-                                                            static_cast<int>(x.rows()))
-                                        : pair_forces<false>(pot, list, x.data(), r.data(),
-                                                             f.data(), static_cast<int>(x.rows()));
+      const Evaluation ev = with_virial
+                                ? pair_forces<Sums::all>(pot, list, x.data(), r.data(), f.data(),
+                                                         static_cast<int>(x.rows()))
+                                : pair_forces<Sums::totals>(pot, list, x.data(), r.data(), f.data(),
+                                                            static_cast<int>(x.rows()));
       energy += ev.energy;
       contacts = ev.contacts;
     }
@@ -157,6 +163,7 @@ py::dict time_force_loop(const DoubleArray& positions, const DoubleArray& radii,
   }
   py::dict out;
   out["pairs"] = static_cast<long>(list.pairs().size());
+  out["build_seconds"] = build;
   out["contacts"] = contacts;
   out["seconds_per_evaluation"] = seconds / repeats;
   out["ns_per_pair"] = 1e9 * seconds / repeats / std::max<std::size_t>(1, list.pairs().size());

@@ -36,9 +36,13 @@ NeighborList::NeighborList(double skin) : skin_(skin) {
 
 double NeighborList::max_displacement(ConstPositionsRef x) const {
   if (reference_.rows() != x.rows()) return INFINITY;
+  const double* a = x.data();
+  const double* b = reference_.data();
   double m2 = 0.0;
-  for (Eigen::Index p = 0; p < x.rows(); ++p)
-    m2 = std::max(m2, (x.row(p) - reference_.row(p)).squaredNorm());
+  for (Eigen::Index p = 0; p < 3 * x.rows(); p += 3) {
+    const double u = a[p] - b[p], v = a[p + 1] - b[p + 1], w = a[p + 2] - b[p + 2];
+    m2 = std::max(m2, u * u + v * v + w * w);
+  }
   return std::sqrt(m2);
 }
 
@@ -118,15 +122,29 @@ void NeighborList::build(ConstPositionsRef x, ConstVectorRef radii, const Box& b
     std::vector<int> fill(cell_start_.begin(), cell_start_.end() - 1);
     for (int p = 0; p < n; ++p) cell_members_[fill[cell_of_[p]]++] = p;
   }
+  // The members' wrapped positions and radii copied in cell order (x, y, z, r per member), so
+  // that the scans below read memory front to back: half the build's time went to gathers.
+  member_data_.resize(4 * static_cast<std::size_t>(n));
+  for (int s = 0; s < n; ++s) {
+    const int p = cell_members_[s];
+    double* md = member_data_.data() + 4 * s;
+    md[0] = wrapped_(p, 0);
+    md[1] = wrapped_(p, 1);
+    md[2] = wrapped_(p, 2);
+    md[3] = radii[p];
+  }
 
   // Enumerate cell offsets; along a periodic axis an offset past the edge wraps with an image
   // count q, so small boxes visit the same cell several times, each time as another image.
+  const double* xw = wrapped_.data();  // for i; the partners j come from member_data_
+  const int* wr = wraps_.data();
+  const double* rad = radii.data();
+  const double L[3] = {box.length[0], box.length[1], box.length[2]};
   for (int i = 0; i < n; ++i) {
     const int ci = cell_of_[i];
-    const int c0 = ci / (nc[1] * nc[2]), c1 = (ci / nc[2]) % nc[1], c2 = ci % nc[2];
-    const int cc[3] = {c0, c1, c2};
-    const Vec3 xi = wrapped_.row(i);
-    const double ri = radii[i];
+    const int cc[3] = {ci / (nc[1] * nc[2]), (ci / nc[2]) % nc[1], ci % nc[2]};
+    const double xi0 = xw[3 * i], xi1 = xw[3 * i + 1], xi2 = xw[3 * i + 2];
+    const double ri = rad[i] + skin_;
     for (int o0 = -m[0]; o0 <= m[0]; ++o0) {
       std::array<int, 3> cell{}, q{};
       int t = cc[0] + o0;
@@ -146,31 +164,51 @@ void NeighborList::build(ConstPositionsRef x, ConstVectorRef radii, const Box& b
           continue;
         }
         cell[1] = u;
+        // Along the last axis the cells of one row are contiguous in cell_members_, so the
+        // offsets o2 = -m .. m are scanned as runs of adjacent cells with one image each
+        // (usually one run of 2m + 1 cells): fewer, longer scans cost fewer mispredicted
+        // loop exits, which dominated the build.
+        const int row = (cell[0] * nc[1] + cell[1]) * nc[2];
+        int run_first = -1, run_last = -1;
+        auto scan = [&](int c_first, int c_last, int q2) {
+          q[2] = q2;
+          const bool self_ok = positive_image(q);
+          const double im0 = q[0] * L[0] - xi0, im1 = q[1] * L[1] - xi1, im2 = q2 * L[2] - xi2;
+          const int* wi = wr + 3 * i;
+          const int end = cell_start_[row + c_last + 1];
+          for (int s = cell_start_[row + c_first]; s < end; ++s) {
+            const int j = cell_members_[s];
+            const double* md = member_data_.data() + 4 * s;
+            const double d0 = md[0] + im0, d1 = md[1] + im1, d2 = md[2] + im2;
+            const double cut = ri + md[3];
+            // One branch for the three tests (j >= i, a self image once, in reach).
+            const bool keep = (j > i) | ((j == i) & self_ok);
+            if (!(keep & (d0 * d0 + d1 * d1 + d2 * d2 < cut * cut))) continue;
+            // Back to the unwrapped positions the caller holds: an exact multiple of L.
+            const int* wj = wr + 3 * j;
+            pairs_.push_back(Pair{i, j,
+                                  Vec3((q[0] - wj[0] + wi[0]) * L[0], (q[1] - wj[1] + wi[1]) * L[1],
+                                       (q2 - wj[2] + wi[2]) * L[2])});
+          }
+        };
+        int run_q2 = 0;
         for (int o2 = -m[2]; o2 <= m[2]; ++o2) {
-          int w = cc[2] + o2;
+          int w = cc[2] + o2, q2 = 0;
           if (box.periodic[2]) {
-            q[2] = floor_div(w, nc[2]);
-            w -= q[2] * nc[2];
+            q2 = floor_div(w, nc[2]);
+            w -= q2 * nc[2];
           } else if (w < 0 || w >= nc[2]) {
             continue;
           }
-          cell[2] = w;
-          const Vec3 image(q[0] * box.length[0], q[1] * box.length[1], q[2] * box.length[2]);
-          const int c = (cell[0] * nc[1] + cell[1]) * nc[2] + cell[2];
-          for (int s = cell_start_[c]; s < cell_start_[c + 1]; ++s) {
-            const int j = cell_members_[s];
-            if (j < i) continue;
-            if (j == i && !positive_image(q)) continue;
-            const Vec3 d = wrapped_.row(j).transpose() + image - xi;
-            const double cut = ri + radii[j] + skin_;
-            if (d.squaredNorm() >= cut * cut) continue;
-            // Back to the unwrapped positions the caller holds: an exact multiple of L.
-            Vec3 shift;
-            for (int a = 0; a < 3; ++a)
-              shift[a] = (q[a] - wraps_(j, a) + wraps_(i, a)) * box.length[a];
-            pairs_.push_back(Pair{i, j, shift});
+          if (run_first >= 0 && w == run_last + 1 && q2 == run_q2) {
+            run_last = w;
+            continue;
           }
+          if (run_first >= 0) scan(run_first, run_last, run_q2);
+          run_first = run_last = w;
+          run_q2 = q2;
         }
+        if (run_first >= 0) scan(run_first, run_last, run_q2);
       }
     }
   }
@@ -178,32 +216,50 @@ void NeighborList::build(ConstPositionsRef x, ConstVectorRef radii, const Box& b
 }
 
 void NeighborList::group_by_first(int n) {
-  // Pairs were generated particle by particle, so they are already sorted by i.
+  // Pairs were generated particle by particle, so they are already sorted by i. Each row is
+  // laid out as its zero-shift partners, then the shifted ones (two cursors per row).
   first_.assign(n + 1, 0);
+  unshifted_end_.assign(n, 0);
   partner_.resize(pairs_.size());
   image_.resize(pairs_.size());
-  shifts_.clear();
+  shifts_.assign(1, Vec3::Zero());  // index 0: no shift
+  const Vec3 zero = Vec3::Zero();
+  for (const Pair& p : pairs_) {
+    ++first_[p.i + 1];
+    if (p.shift == zero) ++unshifted_end_[p.i];
+  }
+  for (int q = 0; q < n; ++q) {
+    first_[q + 1] += first_[q];
+    unshifted_end_[q] += first_[q];
+  }
   std::map<std::array<double, 3>, std::uint16_t> index;
   std::uint16_t last = 0;
-  for (std::size_t k = 0; k < pairs_.size(); ++k) {
-    const Pair& p = pairs_[k];
-    ++first_[p.i + 1];
-    partner_[k] = p.j;
-    if (!shifts_.empty() && p.shift == shifts_[last]) {  // runs of equal shifts are common
-      image_[k] = last;
+  int row = -1, plain = 0, shifted = 0;
+  for (const Pair& p : pairs_) {
+    if (p.i != row) {
+      row = p.i;
+      plain = first_[row];
+      shifted = unshifted_end_[row];
+    }
+    if (p.shift == zero) {
+      partner_[plain] = p.j;
+      image_[plain++] = 0;
       continue;
     }
-    const std::array<double, 3> key{p.shift[0], p.shift[1], p.shift[2]};
-    auto it = index.find(key);
-    if (it == index.end()) {
-      if (shifts_.size() >= 65535)
-        throw NumericalError("neighbour list: more than 65535 distinct image shifts");
-      it = index.emplace(key, static_cast<std::uint16_t>(shifts_.size())).first;
-      shifts_.push_back(p.shift);
+    if (p.shift != shifts_[last]) {  // runs of equal shifts are common
+      const std::array<double, 3> key{p.shift[0], p.shift[1], p.shift[2]};
+      auto it = index.find(key);
+      if (it == index.end()) {
+        if (shifts_.size() >= 65535)
+          throw NumericalError("neighbour list: more than 65535 distinct image shifts");
+        it = index.emplace(key, static_cast<std::uint16_t>(shifts_.size())).first;
+        shifts_.push_back(p.shift);
+      }
+      last = it->second;
     }
-    image_[k] = last = it->second;
+    partner_[shifted] = p.j;
+    image_[shifted++] = last;
   }
-  for (int q = 0; q < n; ++q) first_[q + 1] += first_[q];
 }
 
 std::vector<Pair> brute_force_pairs(ConstPositionsRef x, ConstVectorRef radii, const Box& box,

@@ -179,3 +179,37 @@ TEST_CASE("ForceField keeps agreeing with a fresh evaluation as particles move",
   CHECK(ff.list_builds() > 1);   // the drift crossed half the skin
   CHECK(ff.list_builds() < 40);  // but not at every step
 }
+
+TEST_CASE("compute_forces gives the same forces, bit for bit, without the totals", "[potentials]") {
+  for (const Scene& s : {random_scene(21, 40, {3.0, 3.0, 3.0}, {true, true, true}),
+                         random_scene(22, 5, {1.0, 1.2, 0.9}, {true, true, true})}) {
+    forcehet::ForceField<Harmonic> a(Harmonic{1.0}, s.r, s.box, 0.2), b = a;
+    Positions fa(s.x.rows(), 3), fb(s.x.rows(), 3);
+    const forcehet::Evaluation full = a.compute(s.x, fa);
+    const forcehet::Evaluation bare = b.compute_forces(s.x, fb);
+    CHECK(full.totals);
+    CHECK_FALSE(bare.totals);
+    CHECK(bare.energy == 0.0);
+    CHECK(bare.contacts == 0);
+    CHECK(full.contacts > 0);
+    CHECK((fa - fb).cwiseAbs().maxCoeff() == 0.0);
+  }
+}
+
+TEST_CASE("grouped list: zero-shift partners first in each row, shift 0 is zero", "[neighbors]") {
+  const Scene s = random_scene(23, 30, {2.2, 2.6, 2.4}, {true, true, true});
+  forcehet::NeighborList list(0.3);
+  list.build(s.x, s.r, s.box);
+  REQUIRE(!list.shifts().empty());
+  CHECK(list.shifts()[0].isZero());
+  long shifted = 0;
+  for (int i = 0; i < static_cast<int>(s.x.rows()); ++i) {
+    const int lo = list.first()[i], mid = list.unshifted_end()[i], hi = list.first()[i + 1];
+    REQUIRE(lo <= mid);
+    REQUIRE(mid <= hi);
+    for (int k = lo; k < mid; ++k) CHECK(list.image()[k] == 0);
+    for (int k = mid; k < hi; ++k) CHECK(list.image()[k] != 0);
+    shifted += hi - mid;
+  }
+  CHECK(shifted > 0);  // a box this small has pairs across its faces
+}

@@ -21,6 +21,8 @@ struct Evaluation {
   Mat3 virial = Mat3::Zero();  ///< sum over contacts of F_ij n_ij (x) r_ij  (= V sigma)
   long contacts = 0;           ///< pairs with r < d_ij (a self-image pair counts once)
   double force_sum = 0.0;      ///< sum of contact force magnitudes
+  bool stale = false;          ///< the neighbour list was out of date: results are invalid
+  bool totals = true;          ///< energy, contacts and force_sum were summed (see Sums)
   double mean_contact_force() const { return contacts ? force_sum / contacts : 0.0; }
 };
 
@@ -82,39 +84,72 @@ Evaluation pair_forces(const Pot& pot, const std::vector<Pair>& pairs, const dou
   return ev;
 }
 
+/// What the grouped pair loop sums besides the net forces. Each running sum costs about a
+/// tenth of the loop (measured at N = 15,401: forces alone 378 us, with the energy 423, with
+/// the energy, contact count and force sum 493), so engines ask only for what a step needs.
+enum class Sums {
+  forces,  ///< net forces only; Evaluation::totals is false
+  totals,  ///< + energy, contact count, sum of contact forces
+  all,     ///< + the pair virial
+};
+
 /// The same sums over a NeighborList in its grouped (CSR) form: the hot loop of every
-/// engine. Forces on i accumulate in registers over i's partners; the image shift comes from
-/// a small table. With Virial = false the six virial sums are skipped.
-template <bool Virial = true, class Pot>
-Evaluation pair_forces(const Pot& pot, const NeighborList& list, const double* x,
-                       const double* radii, double* f, int n) {
+/// engine. Forces on i accumulate in registers over i's partners; partners without an image
+/// shift come first in each row and skip the shift altogether (most pairs in a box much
+/// larger than the cut-off); the others take theirs from a small table. S says which sums
+/// beside the forces are taken.
+///
+/// With `reference` non-null, the loop also checks that no particle moved more than
+/// `max_move` from `reference` (N x 3), the positions the list was built from; if one did,
+/// it stops at once and returns with `stale` set, and the result must not be used.
+template <Sums S = Sums::all, class Pot>
+Evaluation pair_forces(const Pot& pot_in, const NeighborList& list, const double* x,
+                       const double* radii, double* __restrict f, int n,
+                       const double* reference = nullptr, double max_move = 0.0) {
+  // A local copy: through the reference, every store to f might alias the potential's
+  // parameters, and the compiler would reload them for each pair.
+  const Pot pot = pot_in;
+  constexpr bool totals = S != Sums::forces;
   Evaluation ev;
+  ev.totals = totals;
   std::fill(f, f + 3 * static_cast<long>(n), 0.0);
   const int* first = list.first().data();
+  const int* unshifted_end = list.unshifted_end().data();
   const int* partner = list.partner().data();
   const std::uint16_t* image = list.image().data();
   const Vec3* shifts = list.shifts().data();
+  const double max_move2 = max_move * max_move;
   double e = 0.0, fsum = 0.0;
   double v00 = 0, v01 = 0, v02 = 0, v11 = 0, v12 = 0, v22 = 0;
   long count = 0;
   for (int i = 0; i < n; ++i) {
     const double xi = x[3 * i], yi = x[3 * i + 1], zi = x[3 * i + 2];
+    if (reference) {
+      const double* ri0 = reference + 3 * i;
+      const double ux = xi - ri0[0], uy = yi - ri0[1], uz = zi - ri0[2];
+      if (ux * ux + uy * uy + uz * uz > max_move2) {
+        ev.stale = true;
+        return ev;
+      }
+    }
     const double ri = radii[i];
     double fix = 0.0, fiy = 0.0, fiz = 0.0;
-    for (int k = first[i]; k < first[i + 1]; ++k) {
-      const int j = partner[k];
-      const Vec3& s = shifts[image[k]];
-      const double dx = x[3 * j] - xi + s[0];
-      const double dy = x[3 * j + 1] - yi + s[1];
-      const double dz = x[3 * j + 2] - zi + s[2];
+    // One pair (i, j) with branch vector (dx, dy, dz); inlined into both loops below.
+    auto pair = [&](int j, double dx, double dy, double dz) {
       const double r2 = dx * dx + dy * dy + dz * dz;
       const double dij = ri + radii[j];
-      if (r2 >= dij * dij) continue;
+      // Branch-free: pairs out of contact run the same arithmetic with r clamped to d, where
+      // every evaluator gives zero. A branch that skipped them mispredicts whenever contacts
+      // and misses mix (amorphous packings); measured at N = 15,401 this form is faster even
+      // when every pair touches (4.4 against 5.1 ns per pair) and 1.6x faster at 84% contacts.
       const double r = std::sqrt(r2);
-      const double fm = pot.force(r, dij);
-      e += pot.energy(r, dij);
-      fsum += fm;
-      ++count;
+      const double rc = std::min(r, dij);
+      const double fm = pot.force(rc, dij);
+      if constexpr (totals) {
+        e += pot.energy(rc, dij);
+        count += r2 < dij * dij;
+        fsum += fm;
+      }
       const double q = fm / r;
       const double fx = q * dx, fy = q * dy, fz = q * dz;  // force on j, along n_ij
       fix -= fx;
@@ -123,7 +158,7 @@ Evaluation pair_forces(const Pot& pot, const NeighborList& list, const double* x
       f[3 * j] += fx;
       f[3 * j + 1] += fy;
       f[3 * j + 2] += fz;
-      if constexpr (Virial) {
+      if constexpr (S == Sums::all) {
         v00 += fx * dx;
         v01 += fx * dy;
         v02 += fx * dz;
@@ -131,10 +166,21 @@ Evaluation pair_forces(const Pot& pot, const NeighborList& list, const double* x
         v12 += fy * dz;
         v22 += fz * dz;
       }
+    };
+    const int mid = unshifted_end[i];
+    for (int k = first[i]; k < mid; ++k) {
+      const int j = partner[k];
+      pair(j, x[3 * j] - xi, x[3 * j + 1] - yi, x[3 * j + 2] - zi);
     }
-    f[3 * i] += fix;
-    f[3 * i + 1] += fiy;
-    f[3 * i + 2] += fiz;
+    for (int k = mid; k < first[i + 1]; ++k) {
+      const int j = partner[k];
+      const Vec3& s = shifts[image[k]];
+      pair(j, x[3 * j] - xi + s[0], x[3 * j + 1] - yi + s[1], x[3 * j + 2] - zi + s[2]);
+    }
+    double* fi = f + 3 * i;
+    fi[0] += fix;
+    fi[1] += fiy;
+    fi[2] += fiz;
   }
   ev.energy = e;
   ev.contacts = count;
@@ -157,23 +203,50 @@ class ForceField {
 
   /// E and forces at x (N x 3); f is overwritten. The virial is left zero here: its six
   /// running sums cost a third of the loop (measured), and engines need it only at the end.
-  Evaluation compute(ConstPositionsRef x, PositionsRef f) { return evaluate<false>(x, f); }
+  Evaluation compute(ConstPositionsRef x, PositionsRef f) { return evaluate<Sums::totals>(x, f); }
+
+  /// Forces only (energy, contacts and force sum left zero, `totals` false): for the steps
+  /// of an engine that needs nothing else.
+  Evaluation compute_forces(ConstPositionsRef x, PositionsRef f) {
+    return evaluate<Sums::forces>(x, f);
+  }
 
   /// As compute, with the pair virial sum F_ij n_ij (x) r_ij filled in.
   Evaluation compute_with_virial(ConstPositionsRef x, PositionsRef f) {
-    return evaluate<true>(x, f);
+    return evaluate<Sums::all>(x, f);
   }
 
  private:
-  template <bool Virial>
+  template <Sums S>
   Evaluation evaluate(ConstPositionsRef x, PositionsRef f) {
-    list_.update(x, radii_, box_);
-    Evaluation ev = pair_forces<Virial>(pot_, list_, x.data(), radii_.data(), f.data(),
-                                        static_cast<int>(x.rows()));
-    if constexpr (External::active)
-      ev.energy += external_.add(x.data(), radii_.data(), f.data(), static_cast<int>(x.rows()));
+    const int n = static_cast<int>(x.rows());
+    const double* xp = x.data();
+    const double* rp = radii_.data();
+    Evaluation ev;
+    if constexpr (External::active) {
+      list_.update(x, radii_, box_);
+      ev = loop<S>(x, f, false);
+      ev.energy += external_.add(xp, rp, f.data(), n);
+    } else {
+      if (!list_.built_for(x)) list_.build(x, radii_, box_);
+      // Optimistic: evaluate with the current list while checking that it is still valid;
+      // in the rare step where it is not, rebuild and evaluate again. This saves the
+      // separate displacement pass of every step.
+      ev = loop<S>(x, f, true);
+      if (ev.stale) {
+        list_.build(x, radii_, box_);
+        ev = loop<S>(x, f, false);
+      }
+    }
     ++evaluations_;
     return ev;
+  }
+
+  template <Sums S>
+  Evaluation loop(ConstPositionsRef x, PositionsRef f, bool check) {
+    return pair_forces<S>(pot_, list_, x.data(), radii_.data(), f.data(),
+                          static_cast<int>(x.rows()), check ? list_.reference().data() : nullptr,
+                          list_.max_move());
   }
 
  public:

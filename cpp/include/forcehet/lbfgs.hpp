@@ -174,7 +174,7 @@ MinimizeResult minimize_lbfgs(FF& ff, PositionsRef x, const StopCriteria& stop,
     }
   }
   r.steps = step;
-  detail::finish(r, ff, x, ev, fmax, t0);
+  detail::finish(r, ff, x, fmax, t0);
   return r;
 }
 

@@ -37,12 +37,21 @@ class NeighborList {
   /// Largest displacement of any particle since the last build.
   double max_displacement(ConstPositionsRef x) const;
 
+  /// True when the list was built for as many particles as x holds (it may still be stale).
+  bool built_for(ConstPositionsRef x) const { return builds_ > 0 && reference_.rows() == x.rows(); }
+  /// Positions at the last build (N x 3) and the displacement, skin / 2, that makes it stale.
+  const Positions& reference() const { return reference_; }
+  double max_move() const { return 0.5 * skin_; }
+
   const std::vector<Pair>& pairs() const { return pairs_; }
 
   // The same pairs grouped by their first particle (CSR), for the hot force loop:
-  // partners of i are neighbor_[first_[i] .. first_[i+1]), with image shift
+  // partners of i are partner_[first_[i] .. first_[i+1]), with image shift
   // shifts_[image_[k]] (few distinct shifts exist, so a small table replaces 24 bytes a pair).
+  // Within a row the partners with a zero shift come first, up to unshifted_end_[i];
+  // shifts_[0] is the zero shift.
   const std::vector<int>& first() const { return first_; }
+  const std::vector<int>& unshifted_end() const { return unshifted_end_; }
   const std::vector<int>& partner() const { return partner_; }
   const std::vector<std::uint16_t>& image() const { return image_; }
   const std::vector<Vec3>& shifts() const { return shifts_; }
@@ -54,12 +63,13 @@ class NeighborList {
   long builds_ = 0;
   Positions reference_;  // positions at the last build
   std::vector<Pair> pairs_;
-  std::vector<int> first_, partner_;
+  std::vector<int> first_, unshifted_end_, partner_;
   std::vector<std::uint16_t> image_;
   std::vector<Vec3> shifts_;
   void group_by_first(int n);
   // Work arrays of the cell list, kept between builds to avoid reallocation.
   std::vector<int> cell_of_, cell_start_, cell_members_;
+  std::vector<double> member_data_;  // x, y, z, radius of cell_members_[s] at 4 s
   Positions wrapped_;
   Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor> wraps_;  // floor(x / L) per axis
 };
