@@ -2,7 +2,10 @@
 disorder, a hair above jamming, phi = 0.9, one fcc cell, overlaps of 1e-9 and N = 256,000.
 
 Every case checks: no NaN, convergence (or a clear error), force balance recomputed
-independently of the minimiser, and the contact numbers z against what they must be.
+independently of the minimiser, the contact numbers z against what they must be, and, where
+the packing is a mechanical equilibrium, the zero modes of its Hessian (`_check_zero_modes`):
+after rattler removal exactly the 3 uniform translations, every other eigenvalue positive and
+far above round-off. N = 256,000 is the exception (see its test).
 """
 
 from __future__ import annotations
@@ -12,9 +15,13 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 import forcehet as fh
+from forcehet import relative
 from forcehet.jamming import jammed
+from forcehet.modes import ZERO_TOL
 
 EPS = np.finfo(float).eps
 PHI = 0.742
@@ -63,7 +70,102 @@ def _check_relaxed(res, ftol: float):
     return ev
 
 
+# Zero modes. tau = ZERO_TOL ||H||_inf (||H||_inf, the largest absolute row sum, bounds every
+# |lambda|) separates zero from nonzero eigenvalues; it is the package's own modes.ZERO_TOL.
+# Round-off in an exactly zero eigenvalue is at most about eps dim ||H|| (dense LAPACK
+# eigensolver; < 4e-13 ||H|| for the dense cases here, > 250 times below tau), and the lowest
+# nontrivial eigenvalue must clear tau by GAP: well separated on both sides.
+GAP = 1e3
+DENSE_MAX_ROWS = 1600  # up to here a full numpy.linalg.eigvalsh (<~0.5 s)
+
+
+def _norm_inf(H) -> float:
+    return float(abs(H).sum(axis=1).max())
+
+
+def _dense_zero_modes(H) -> float:
+    """Full spectrum of H (dense eigvalsh): exactly 3 eigenvalues with |lambda| <= tau, those
+    at round-off, none below -tau, and the 4th above GAP tau. Returns the 4th eigenvalue."""
+    dim = H.shape[0]
+    norm = _norm_inf(H)
+    tau = ZERO_TOL * norm
+    roundoff = EPS * dim * norm
+    assert 100 * roundoff < tau
+    lam = np.linalg.eigvalsh(H.toarray())
+    assert lam[0] >= -tau, f"negative eigenvalue {lam[0]:.3e}: not a minimum"
+    assert np.count_nonzero(np.abs(lam) <= tau) == 3, lam[:8]
+    assert np.abs(lam[:3]).max() <= roundoff
+    assert lam[3] > GAP * tau, f"lowest nontrivial {lam[3]:.3e} vs tau {tau:.3e}"
+    return float(lam[3])
+
+
+def _count_below(H, shift: float) -> int:
+    """Number of eigenvalues of H below `shift`, by Sylvester's law of inertia: the signs of
+    the pivots of H - shift I = P^T L D L^T P (SuperLU with diagonal pivots only, a symmetric
+    permutation, so U = D L^T)."""
+    A = (H - shift * sp.identity(H.shape[0], format="csr")).tocsc()
+    lu = spla.splu(
+        A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True}
+    )
+    assert np.array_equal(lu.perm_r, lu.perm_c)  # symmetric permutation: inertia is valid
+    return int(np.count_nonzero(lu.U.diagonal() < 0.0))
+
+
+def _check_zero_modes(q: fh.Packing, inertia: bool = True, tol: float = 1e-10) -> dict:
+    """Hessian of q with rattlers removed: the 3 uniform translations are null vectors to
+    round-off, and no other eigenvalue lies at or below GAP tau (no negative one: a minimum;
+    no extra zero: no floppy mode). Small Hessians: the full dense spectrum
+    (`_dense_zero_modes`). Larger ones: forcehet.modes' sparse shift-invert Lanczos for the
+    lowest eigenvalue above the deflated translations, and (inertia=True) an independent count
+    of the eigenvalues of the full, non-deflated H below 0.999 times it, which must be 3.
+    Returns tau, the lowest nontrivial eigenvalue and the Hessian size."""
+    H, kept = fh.hessian(q, return_kept=True)
+    c = fh.contacts(q)
+    np.testing.assert_array_equal(kept, ~c.rattlers)
+    dim = H.shape[0]
+    assert dim == 3 * (q.n - c.n_rattlers)
+    norm = _norm_inf(H)
+    tau = ZERO_TOL * norm
+    # Uniform translations: each row of H sums to zero up to the round-off of a sum of at most
+    # `width` terms (the diagonal blocks are minus sums of the off-diagonal ones).
+    width = int(np.diff(H.indptr).max())
+    for axis in range(3):
+        t = np.zeros(dim)
+        t[axis::3] = 1.0 / np.sqrt(dim // 3)
+        assert np.linalg.norm(H @ t) <= 2.0 * np.sqrt(3.0) * width * EPS * norm
+    if dim <= DENSE_MAX_ROWS:
+        low = _dense_zero_modes(H)
+        m = fh.modes(q, k=1, solver="dense")
+        assert m.eigenvalues[0] == pytest.approx(low, rel=1e-9)
+    else:
+        m = fh.modes(q, k=1, solver="sparse", tol=tol)
+        low = float(m.eigenvalues[0])
+        assert m.residual[0] <= 1e-3 * low  # an eigenvalue of H within 0.1% of `low`
+        if inertia:
+            shift = 0.999 * (low - m.residual[0])
+            assert shift > GAP * tau and _count_below(H, shift) == 3
+    assert m.n_zero_modes_excluded == 3
+    assert low > GAP * tau, f"lowest nontrivial {low:.3e} vs tau {tau:.3e}"
+    return {"tau": tau, "lowest": low, "rows": dim}
+
+
+def test_zero_mode_check_can_fail():
+    """The zero-mode checks reject an extra zero mode and a negative eigenvalue."""
+    h4 = fh.hessian(fh.fcc(1))  # 3 zero modes, the rest at 7.98
+    two = sp.block_diag([h4, h4], format="csr")  # two uncoupled cells: 6 zero modes
+    with pytest.raises(AssertionError):
+        _dense_zero_modes(two)
+    assert _count_below(h4, 1.0) == 3 and _count_below(two, 1.0) == 6
+    unstable = fh.hessian(fh.random_packing(60, 0.6, seed=2))  # not minimised
+    with pytest.raises(AssertionError, match="negative eigenvalue"):
+        _dense_zero_modes(unstable)
+    assert _count_below(unstable, -ZERO_TOL * _norm_inf(unstable)) > 0
+
+
 def test_one_vacancy_in_16384():
+    """Zero modes at full size: the lowest mode by sparse shift-invert Lanczos (CHOLMOD,
+    ~6 s; k = 1 and tol = 1e-6, ample for a gap of 1e7 tau) without the inertia count (a
+    SuperLU factor of the 49,149-row Hessian would take far longer than the CI budget)."""
     p = _vacancies(16, 1.0 / 16384.0, seed=11)
     assert p.n == 16383
     res = fh.minimize(p, method="cg", ftol=1e-10)
@@ -75,6 +177,9 @@ def test_one_vacancy_in_16384():
     assert c.n_rattlers == 0
     assert c.z_mean == pytest.approx(2.0 * (6 * 16384 - 12) / 16383, rel=1e-15)
     assert res.small_overlaps == 0
+    zm = _check_zero_modes(res.packing, inertia=False, tol=1e-6)
+    # One vacancy barely moves the crystal's lowest mode (the acoustic branch at q_min).
+    assert zm["lowest"] == pytest.approx(relative.fcc_reference(PHI).omega_min ** 2, rel=1e-2)
 
 
 def test_forty_percent_removed():
@@ -90,6 +195,7 @@ def test_forty_percent_removed():
     assert 6.0 <= c.z_mean < 12.0
     assert np.all(c.z[c.rattlers] < 4) or c.n_rattlers == 0
     assert res.pressure > 0.0
+    _check_zero_modes(res.packing)
 
 
 @pytest.mark.parametrize("fraction, shrink", [(0.5, 0.10), (0.5, 0.50)])
@@ -112,6 +218,7 @@ def test_half_the_particles_shrunk(fraction, shrink):
     n_nr = p.n - c.n_rattlers
     assert np.count_nonzero(c.backbone) >= 3 * (n_nr - 1) + 1
     assert res.small_overlaps <= 0.001 * c.size
+    _check_zero_modes(res.packing)
 
 
 def test_just_above_jamming_contact_count_is_exact():
@@ -140,6 +247,8 @@ def test_just_above_jamming_contact_count_is_exact():
     isostatic = 3 * (n_nr - 1) + 1
     assert isostatic <= np.count_nonzero(b) <= isostatic + 0.05 * n_nr
     assert c.z_mean == pytest.approx(6.0, abs=0.1)
+    # Nearly isostatic yet rigid: the lowest modes are soft (~1e-4) but far above tau (~3e-9).
+    _check_zero_modes(q)
 
 
 def test_jammed_at_a_target_pressure():
@@ -147,6 +256,7 @@ def test_jammed_at_a_target_pressure():
     assert res.pressure == pytest.approx(1e-6, rel=0.05)
     assert res.pressure == pytest.approx(fh.pressure(res.packing), rel=1e-9)
     assert 0.0 < res.delta_phi < 1e-4
+    _check_zero_modes(res.packing)
     # Reproducible: the seed fixes everything.
     again = jammed(256, pressure=1e-6, seed=2)
     assert again.phi_j == res.phi_j
@@ -173,12 +283,14 @@ def test_phi_09():
     assert a * np.sqrt(2.0) > 1.0  # second neighbours do not touch
     assert fh.energy(f) / f.n == pytest.approx(6.0 * (1.0 - a) ** 2, rel=1e-12)
     assert fh.pressure(f) == pytest.approx(2.0 * np.sqrt(2.0) * 2.0 * (1.0 - a) / a**2, rel=1e-12)
+    _check_zero_modes(f)
     p = fh.random_packing(500, 0.9, seed=4)
     res = fh.minimize(p, method="lbfgs", ftol=1e-10)
     _check_relaxed(res, 1e-10)
     c = fh.contacts(res.packing)
     assert c.n_rattlers == 0 and c.z_mean > 9.0
     assert res.energy < fh.energy(p)
+    _check_zero_modes(res.packing)
 
 
 def test_one_fcc_cell():
@@ -187,6 +299,7 @@ def test_one_fcc_cell():
     p = fh.fcc(1, phi=PHI)
     c = fh.contacts(p)
     assert p.n == 4 and c.size == 24 and np.all(c.z == 12)
+    _check_zero_modes(p)
     a = (fh.PHI_FCC / PHI) ** (1.0 / 3.0)
     e_exact = 6.0 * (1.0 - a) ** 2
     x = p.positions + np.random.default_rng(0).normal(scale=0.01, size=(4, 3))
@@ -196,6 +309,7 @@ def test_one_fcc_cell():
         assert res.energy / 4 == pytest.approx(e_exact, rel=1e-10)
         assert res.pressure == pytest.approx(2.0 * np.sqrt(2.0) * 2.0 * (1.0 - a) / a**2, rel=1e-10)
         assert np.all(fh.contacts(res.packing).z == 12)
+        _check_zero_modes(res.packing)
 
 
 def test_overlap_1e9_dimer_is_exact():
@@ -232,12 +346,20 @@ def test_overlap_1e9_fcc_keeps_relative_precision(cells):
     assert np.all(np.abs(c.force / (2.0 * delta) - 1.0) < bound)
     assert fh.pressure(p) == pytest.approx(2.0 * np.sqrt(2.0) * 2.0 * delta / a**2, rel=bound)
     assert np.linalg.norm(ev["forces"], axis=1).max() < bound * 2.0 * delta * 12
+    # An equilibrium by symmetry: the springs (V'' = 2) give a rigid lattice whatever the
+    # (tiny) overlap, so the zero modes are the 3 translations only.
+    _check_zero_modes(p)
 
 
 @pytest.mark.slow
 def test_256000_within_memory():
     """N = 256,000 (fcc 40^3 cells, 6% vacancies): minimised with peak memory well under
-    2 kB per particle above what the process held before."""
+    2 kB per particle above what the process held before.
+
+    No zero-mode check at this size: a shift-invert factor of the ~720,000-row Hessian would
+    hold ~1.6e9 nonzeros (the 49,149-row one holds 3.8e7, fill ~ N^(4/3)), ~13 GB and many
+    minutes, against this test's memory bound; the zero modes are checked at N = 16,384
+    (test_one_vacancy_in_16384) and below."""
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     p = _vacancies(40, 0.06, seed=7)
     assert p.n == 256_000 - round(0.06 * 256_000)
