@@ -357,7 +357,7 @@ def test_256000_within_memory():
     2 kB per particle above what the process held before.
 
     No zero-mode check at this size: a shift-invert factor of the ~720,000-row Hessian would
-    hold ~1.6e9 nonzeros (the 49,149-row one holds 3.8e7, fill ~ N^(4/3)), ~13 GB and many
+    hold ~1.6e9 nonzeros (the 49,149-row one holds 4.5e7, fill ~ N^(4/3)), ~13 GB and many
     minutes, against this test's memory bound; the zero modes are checked at N = 16,384
     (test_one_vacancy_in_16384) and below."""
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
