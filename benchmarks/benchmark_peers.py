@@ -19,7 +19,10 @@ LAMMPS: `min_modify norm max`, etol = 0; jax-md: the same test in its while loop
 The PyPI lammps wheel links libmpi.so.12, which the PyPI `mpich` wheel provides under
 sys.prefix/lib; it is preloaded here so that no LD_LIBRARY_PATH is needed.
 
-Run: python benchmarks/benchmark_peers.py [--quick] [--skip-jax] [--skip-lammps].
+Each program's wall time is the best of --repeats runs (default 3), one program after the
+other in this one process: this machine's timings scatter by 10-20% from run to run.
+
+Run: python benchmarks/benchmark_peers.py [--quick] [--repeats N] [--skip-jax] [--skip-lammps].
 Writes benchmarks/out/peers.json.
 """
 
@@ -142,7 +145,15 @@ class Lammps:
         }
 
 
-def run_lammps(p, force_tol, out):
+def best_of(repeats, run):
+    """The run (a dict with wall_time) with the least wall time of `repeats` calls."""
+    runs = [run() for _ in range(repeats)]
+    best = min(runs, key=lambda r: r["wall_time"])
+    best["wall_times"] = [r["wall_time"] for r in runs]
+    return best
+
+
+def run_lammps(p, force_tol, out, repeats):
     lmp = Lammps(p)
     e_fh, e_lmp = fh.energy(p), lmp.energy(p.positions)
     relaxed = fh.minimize(p, "cg", force_tol=force_tol).packing
@@ -152,7 +163,7 @@ def run_lammps(p, force_tol, out):
         "minimum": {"forcehet": e_fh2, "lammps": e_lmp2, "relative": abs(e_fh2 - e_lmp2) / e_fh2},
     }
     for style in ("fire", "cg"):
-        r = lmp.minimize(style, force_tol)
+        r = best_of(repeats, lambda style=style: lmp.minimize(style, force_tol))
         # The stopping rule checked independently on LAMMPS's final positions.
         f = fh.forces(p.with_positions(lmp.positions()))
         r["fmax_forcehet"] = float(np.linalg.norm(f, axis=1).max())
@@ -161,7 +172,7 @@ def run_lammps(p, force_tol, out):
 
 
 # ----------------------------------------------------------------------------- jax-md
-def run_jax(p, force_tol, out, max_steps):
+def run_jax(p, force_tol, out, max_steps, repeats):
     import jax
 
     jax.config.update("jax_enable_x64", True)
@@ -205,13 +216,17 @@ def run_jax(p, force_tol, out, max_steps):
     t0 = time.perf_counter()
     jax.block_until_ready(relax(x0, nbrs, 1))  # compile
     compile_time = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    state, nbrs2, steps = jax.block_until_ready(relax(x0, nbrs, max_steps))
-    wall = time.perf_counter() - t0
+    walls = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        state, nbrs2, steps = jax.block_until_ready(relax(x0, nbrs, max_steps))
+        walls.append(time.perf_counter() - t0)
+    wall = min(walls)
     x = np.asarray(state.position)
     f = fh.forces(p.with_positions(x))
     out["jax_fire"] = {
         "wall_time": wall,
+        "wall_times": walls,
         "compile_time": compile_time,
         "steps": int(steps),
         "evaluations": int(steps) + 1,
@@ -230,12 +245,14 @@ def main():
     ap.add_argument("--skip-jax", action="store_true")
     ap.add_argument("--skip-lammps", action="store_true")
     ap.add_argument("--jax-max-steps", type=int, default=20_000)
+    ap.add_argument("--repeats", type=int, default=3, help="best of so many runs each")
     ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "peers.json"))
     args = ap.parse_args()
     p = vacancy_config(8 if args.quick else 16, 0.06, seed=0)
     out = {
         "n": p.n,
         "force_tol": args.force_tol,
+        "repeats": args.repeats,
         "load_average_start": os.getloadavg(),
         "versions": {
             "forcehet": fh.__version__,
@@ -246,24 +263,28 @@ def main():
         },
     }
     for method in ("fire", "cg", "lbfgs"):
-        r = fh.minimize(p, method, force_tol=args.force_tol)
-        out[f"forcehet_{method}"] = {
-            "wall_time": r.wall_time,
-            "steps": r.steps,
-            "evaluations": r.evaluations,
-            "energy": r.energy,
-            "converged": r.converged,
-            "max_force": r.max_force,
-        }
+
+        def run(method=method):
+            r = fh.minimize(p, method, force_tol=args.force_tol)
+            return {
+                "wall_time": r.wall_time,
+                "steps": r.steps,
+                "evaluations": r.evaluations,
+                "energy": r.energy,
+                "converged": r.converged,
+                "max_force": r.max_force,
+            }
+
+        out[f"forcehet_{method}"] = best_of(args.repeats, run)
         print(f"forcehet {method}: {out[f'forcehet_{method}']}", flush=True)
     if not args.skip_lammps:
         try:
-            run_lammps(p, args.force_tol, out)
+            run_lammps(p, args.force_tol, out, args.repeats)
         except (ImportError, OSError) as exc:
             out["lammps_error"] = repr(exc)
     if not args.skip_jax:
         try:
-            run_jax(p, args.force_tol, out, args.jax_max_steps)
+            run_jax(p, args.force_tol, out, args.jax_max_steps, args.repeats)
         except ImportError as exc:
             out["jax_error"] = repr(exc)
     ratios = {}
@@ -278,6 +299,12 @@ def main():
                 ratios[f"{peer} / {ours} per evaluation"] = (
                     out[peer]["wall_time"] / out[peer]["evaluations"]
                 ) / (out[ours]["wall_time"] / out[ours]["evaluations"])
+    # Each tool's fastest minimiser to the same tolerance (jax-md offers FIRE only).
+    best_ours = min(out[f"forcehet_{m}"]["wall_time"] for m in ("fire", "cg", "lbfgs"))
+    for peer, keys in (("lammps", ("lammps_fire", "lammps_cg")), ("jax_md", ("jax_fire",))):
+        times = [out[k]["wall_time"] for k in keys if k in out]
+        if times:
+            ratios[f"fastest {peer} / fastest forcehet"] = min(times) / best_ours
     out["ratios"] = ratios
     out["load_average_end"] = os.getloadavg()
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)

@@ -134,6 +134,22 @@ void NeighborList::build(ConstPositionsRef x, ConstVectorRef radii, const Box& b
     md[3] = radii[p];
   }
 
+  // Boxes of at least three cells along every periodic axis (one cell = one reach): each
+  // pair of cells is visited once through a half stencil, one image each. Smaller boxes, where
+  // one pair may interact through several images, take the general per-particle scan.
+  bool half_stencil = true;
+  for (int a = 0; a < 3; ++a) half_stencil &= m[a] == 1 && (!box.periodic[a] || nc[a] >= 3);
+  if (half_stencil) {
+    scan_cell_pairs(nc, box, radii);
+  } else {
+    scan_per_particle(nc, m, box, radii);
+  }
+  group_by_first(n);
+}
+
+void NeighborList::scan_per_particle(const std::array<int, 3>& nc, const std::array<int, 3>& m,
+                                     const Box& box, ConstVectorRef radii) {
+  const int n = static_cast<int>(radii.size());
   // Enumerate cell offsets; along a periodic axis an offset past the edge wraps with an image
   // count q, so small boxes visit the same cell several times, each time as another image.
   const double* xw = wrapped_.data();  // for i; the partners j come from member_data_
@@ -212,7 +228,75 @@ void NeighborList::build(ConstPositionsRef x, ConstVectorRef radii, const Box& b
       }
     }
   }
-  group_by_first(n);
+}
+
+void NeighborList::scan_cell_pairs(const std::array<int, 3>& nc, const Box& box,
+                                   ConstVectorRef radii) {
+  const int n = static_cast<int>(radii.size());
+  const int* wr = wraps_.data();
+  const double L[3] = {box.length[0], box.length[1], box.length[2]};
+  // The 13 offsets of a half stencil (lexicographically positive) plus the cell itself.
+  std::vector<std::array<int, 3>> offsets{{0, 0, 0}};
+  for (int o0 = -1; o0 <= 1; ++o0)
+    for (int o1 = -1; o1 <= 1; ++o1)
+      for (int o2 = -1; o2 <= 1; ++o2)
+        if (positive_image({o0, o1, o2})) offsets.push_back({o0, o1, o2});
+  // Pairs come out cell by cell; a counting sort by first particle follows.
+  std::vector<Pair> found;
+  found.reserve(pairs_.capacity());
+  for (int c0 = 0; c0 < nc[0]; ++c0)
+    for (int c1 = 0; c1 < nc[1]; ++c1)
+      for (int c2 = 0; c2 < nc[2]; ++c2) {
+        const int c = (c0 * nc[1] + c1) * nc[2] + c2;
+        const int a_begin = cell_start_[c], a_end = cell_start_[c + 1];
+        if (a_begin == a_end) continue;
+        for (const auto& o : offsets) {
+          const int t[3] = {c0 + o[0], c1 + o[1], c2 + o[2]};
+          int cell[3], q[3];
+          bool inside = true;
+          for (int a = 0; a < 3; ++a) {
+            q[a] = 0;
+            cell[a] = t[a];
+            if (t[a] < 0 || t[a] >= nc[a]) {
+              if (!box.periodic[a]) inside = false;
+              q[a] = t[a] < 0 ? -1 : 1;
+              cell[a] = t[a] - q[a] * nc[a];
+            }
+          }
+          if (!inside) continue;
+          const int cb = (cell[0] * nc[1] + cell[1]) * nc[2] + cell[2];
+          const double im[3] = {q[0] * L[0], q[1] * L[1], q[2] * L[2]};
+          const bool same = cb == c;  // the offset (0, 0, 0): each pair of members once
+          for (int sa = a_begin; sa < a_end; ++sa) {
+            const double* ma = member_data_.data() + 4 * sa;
+            const double ax = ma[0] - im[0], ay = ma[1] - im[1], az = ma[2] - im[2];
+            const double ra = ma[3] + skin_;
+            const int pa = cell_members_[sa];
+            for (int sb = same ? sa + 1 : cell_start_[cb]; sb < cell_start_[cb + 1]; ++sb) {
+              const double* mb = member_data_.data() + 4 * sb;
+              const double d0 = mb[0] - ax, d1 = mb[1] - ay, d2 = mb[2] - az;
+              const double cut = ra + mb[3];
+              if (d0 * d0 + d1 * d1 + d2 * d2 >= cut * cut) continue;
+              const int pb = cell_members_[sb];
+              // r_ab = x_b - x_a + (q - w_b + w_a) L in the caller's unwrapped positions.
+              const int* wa = wr + 3 * pa;
+              const int* wb = wr + 3 * pb;
+              const Vec3 shift((q[0] - wb[0] + wa[0]) * L[0], (q[1] - wb[1] + wa[1]) * L[1],
+                               (q[2] - wb[2] + wa[2]) * L[2]);
+              if (pa < pb)
+                found.push_back(Pair{pa, pb, shift});
+              else
+                found.push_back(Pair{pb, pa, -shift});
+            }
+          }
+        }
+      }
+  // Stable counting sort by first particle: rows in index order, as the CSR form expects.
+  std::vector<int> start(n + 1, 0);
+  for (const Pair& p : found) ++start[p.i + 1];
+  for (int i = 0; i < n; ++i) start[i + 1] += start[i];
+  pairs_.resize(found.size());
+  for (const Pair& p : found) pairs_[start[p.i]++] = p;
 }
 
 void NeighborList::group_by_first(int n) {

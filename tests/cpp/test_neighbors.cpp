@@ -108,14 +108,15 @@ TEST_CASE("cell list equals brute force and a naive all-images loop", "[neighbor
     std::array<bool, 3> periodic;
   };
   const std::vector<Case> cases = {
-      {60, {4.0, 4.0, 4.0}, {true, true, true}},
-      {80, {7.0, 3.1, 2.3}, {true, true, true}},   // anisotropic, < 3 cells along z
-      {12, {1.5, 1.5, 1.5}, {true, true, true}},   // shorter than twice the reach
-      {5, {0.8, 2.0, 0.9}, {true, true, true}},    // particles touch their own images
-      {3, {0.6, 0.6, 0.6}, {true, true, true}},    // many images per pair
-      {50, {5.0, 4.0, 3.0}, {true, true, false}},  // open z
-      {30, {3.0, 3.0, 3.0}, {false, false, false}},
-      {20, {1.2, 8.0, 1.1}, {true, false, true}},
+      {60, {4.0, 4.0, 4.0}, {true, true, true}},     // 3 cells a side: the half stencil
+      {400, {8.0, 7.0, 9.0}, {true, true, true}},    // 6-7 cells a side
+      {300, {8.0, 7.0, 6.0}, {false, true, false}},  // half stencil, open and periodic
+      {80, {7.0, 3.1, 2.3}, {true, true, true}},     // anisotropic, < 3 cells along z
+      {12, {1.5, 1.5, 1.5}, {true, true, true}},     // shorter than twice the reach
+      {5, {0.8, 2.0, 0.9}, {true, true, true}},      // particles touch their own images
+      {3, {0.6, 0.6, 0.6}, {true, true, true}},      // many images per pair
+      {50, {5.0, 4.0, 3.0}, {true, true, false}},    // open z
+      {30, {3.0, 3.0, 3.0}, {false, false, false}}, {20, {1.2, 8.0, 1.1}, {true, false, true}},
   };
   unsigned seed = 1;
   for (const Case& c : cases)

@@ -163,7 +163,7 @@ MinimizeResult minimize_lbfgs(FF& ff, PositionsRef x, const StopCriteria& stop,
     ev = trial;
     fmax = max_force(f);
     detail::check_forces(fmax, step);
-    if (const char* why = detail::converged_by(stop, fmax, ev, e_old)) {
+    if (const char* why = detail::converged_by(stop, fmax, ev.mean_contact_force(), ev, e_old)) {
       r.converged = true;
       r.stopped_by = why;
       break;

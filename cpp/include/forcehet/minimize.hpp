@@ -120,9 +120,9 @@ inline void check_forces(double fmax, long step) {
 
 /// The stopping tests after an accepted step: "force", "energy" (only when etol > 0), or
 /// nullptr to go on.
-inline const char* converged_by(const StopCriteria& stop, double fmax, const Evaluation& ev,
-                                double e_before) {
-  if (stop.forces_converged(fmax, ev.mean_contact_force())) return "force";
+inline const char* converged_by(const StopCriteria& stop, double fmax, double mean_force,
+                                const Evaluation& ev, double e_before) {
+  if (stop.forces_converged(fmax, mean_force)) return "force";
   if (stop.etol > 0.0 && std::abs(ev.energy - e_before) <= stop.etol * std::abs(ev.energy))
     return "energy";
   return nullptr;
@@ -307,6 +307,12 @@ MinimizeResult minimize_cg(FF& ff, PositionsRef x, const StopCriteria& stop,
   double fmax = max_force(f);
   detail::check_forces(fmax, 0);
   d = f;
+  // As in FIRE, most evaluations need the forces only (the line search uses F . d); the
+  // energy and <F> are summed every kTotalsEvery-th iteration, on progress steps, at a
+  // candidate minimum (to confirm the relative test with a fresh <F>) and always when the
+  // energy test (etol > 0) needs consecutive energies.
+  constexpr long kTotalsEvery = 16;
+  double mean_force = ev.mean_contact_force();
   double alpha_guess = 0.05;  // units 1/k: a step x += alpha F of about one inverse stiffness
   long step = 0;
   r.stopped_by = "max_steps";
@@ -328,10 +334,15 @@ MinimizeResult minimize_cg(FF& ff, PositionsRef x, const StopCriteria& stop,
     double a_prev = 0.0, g_prev = g0;
     double a = std::min(alpha_guess, cp.max_move / dmax);
     const double e_before = ev.energy;
+    const bool totals =
+        stop.etol > 0.0 || step % kTotalsEvery == 0 || step % stop.progress_every == 0;
+    auto evaluate = [&] {
+      ev = totals ? ff.compute(x, ftrial) : ff.compute_forces(x, ftrial);
+      if (totals) detail::check_finite(ev, e_limit, step);
+    };
     for (long it = 0; it < cp.line_max; ++it) {
       x = x0 + a * d;
-      ev = ff.compute(x, ftrial);
-      detail::check_finite(ev, e_limit, step);
+      evaluate();
       const double g = (ftrial.array() * d.array()).sum();
       if (std::abs(g) <= cp.line_tol * g0) break;
       double a_next;
@@ -347,16 +358,21 @@ MinimizeResult minimize_cg(FF& ff, PositionsRef x, const StopCriteria& stop,
       a = std::max(a_next, 0.0);
       if (it + 1 == cp.line_max) {  // evaluate at the last estimate so x and forces agree
         x = x0 + a * d;
-        ev = ff.compute(x, ftrial);
-        detail::check_finite(ev, e_limit, step);
+        evaluate();
       }
     }
     if (a > 0.0) alpha_guess = a;
-    f_old = f;
-    f = ftrial;
+    f_old.swap(f);
+    f.swap(ftrial);
     fmax = max_force(f);
     detail::check_forces(fmax, step);
-    if (const char* why = detail::converged_by(stop, fmax, ev, e_before)) {
+    if (totals) mean_force = ev.mean_contact_force();
+    if (!totals && stop.force_tol <= 0.0 && stop.forces_converged(fmax, mean_force)) {
+      ev = ff.compute(x, ftrial);  // a candidate minimum: a fresh <F> (ftrial is scratch)
+      detail::check_finite(ev, e_limit, step);
+      mean_force = ev.mean_contact_force();
+    }
+    if (const char* why = detail::converged_by(stop, fmax, mean_force, ev, e_before)) {
       r.converged = true;
       r.stopped_by = why;
       break;
@@ -365,7 +381,7 @@ MinimizeResult minimize_cg(FF& ff, PositionsRef x, const StopCriteria& stop,
     double beta = std::max(0.0, beta_pr);
     if (cp.restart_every > 0 && step % cp.restart_every == 0) beta = 0.0;
     d = f + beta * d;
-    if (!detail::report(progress, stop, step, ff.evaluations(), ev, fmax)) {
+    if (totals && !detail::report(progress, stop, step, ff.evaluations(), ev, fmax)) {
       r.stopped_by = "interrupted";
       break;
     }

@@ -7,6 +7,7 @@
 // and a particle may even touch its own images.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -67,6 +68,10 @@ class NeighborList {
   std::vector<std::uint16_t> image_;
   std::vector<Vec3> shifts_;
   void group_by_first(int n);
+  // The two ways build() enumerates pairs into pairs_ (sorted by first particle).
+  void scan_per_particle(const std::array<int, 3>& nc, const std::array<int, 3>& m, const Box& box,
+                         ConstVectorRef radii);
+  void scan_cell_pairs(const std::array<int, 3>& nc, const Box& box, ConstVectorRef radii);
   // Work arrays of the cell list, kept between builds to avoid reallocation.
   std::vector<int> cell_of_, cell_start_, cell_members_;
   std::vector<double> member_data_;  // x, y, z, radius of cell_members_[s] at 4 s
