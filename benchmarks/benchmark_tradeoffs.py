@@ -14,8 +14,9 @@ contacts), pressure, energy, and with --modes the lowest mode (forcehet.modes.mo
 k=1); one sparse solve per run, so off by default: the column is None then).
 Then the neighbour-list skin is swept at the default ftol.
 
-Part 2 (N = 2,000): A2 (phi = 0.64, near jamming) and A1 (phi = 0.742): FIRE with a few
-parameter settings, CG and L-BFGS with a few memories, time to the default ftol.
+Part 2 (N = 2,000, or --part2-n, e.g. 16384): A2 (phi = 0.64, near jamming) and A1
+(phi = 0.742): FIRE with a few parameter settings, CG and L-BFGS with a few memories, time
+to the default ftol.
 
 Run: python benchmarks/benchmark_tradeoffs.py [--quick] [--part 1|2|all]. Writes
 benchmarks/out/tradeoffs.json and prints markdown tables for docs/tradeoffs.md.
@@ -192,7 +193,7 @@ VARIANTS = [
     ("cg", "cg default", {}),
     ("cg", "cg line_tol=0.3", {"cg": {"line_tol": 0.3}}),
     ("lbfgs", "lbfgs m=5", {"lbfgs": {"memory": 5}}),
-    ("lbfgs", "lbfgs m=10", {}),
+    ("lbfgs", "lbfgs m=10", {"lbfgs": {"memory": 10}}),
     ("lbfgs", "lbfgs m=20", {"lbfgs": {"memory": 20}}),
 ]
 
@@ -210,6 +211,7 @@ def main():
     ap.add_argument("--modes", action="store_true", help="lowest mode of every run (part 1)")
     ap.add_argument("--short-steps", action="store_true", help="SHORT_STEPS limits, part 1")
     ap.add_argument("--fire-steps", type=int, default=100_000, help="step limit, part 2")
+    ap.add_argument("--part2-n", type=int, default=None, help="N in part 2 (2,000; 500 quick)")
     ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "tradeoffs.json"))
     args = ap.parse_args()
     out = {
@@ -240,7 +242,7 @@ def main():
         out["part1"] = part1(cells, labels, methods, ftols, args.seed, 300_000, save)
     if args.part in ("2", "all"):
         out["part2"] = part2(
-            500 if args.quick else 2000,
+            args.part2_n or (500 if args.quick else 2000),
             list(range(args.seed, args.seed + args.seeds)),
             fh.DEFAULT_FTOL,
             args.fire_steps,
