@@ -173,10 +173,12 @@ Evaluation pair_forces(const Pot& pot_in, const NeighborList& list, const double
     // Two partners at once: the square roots and divisions, the loop's most expensive
     // operations, run two to an instruction (8% off the loop, measured); the lanes are then
     // accumulated in the scalar order, so the sums are the scalar loop's bit for bit.
+    const Lanes2 xi2 = lanes(xi, yi);  // (x_i, y_i): positions and forces are loaded and
+    Lanes2 fixy = lanes(0.0, 0.0);     // stored as (x, y) pairs plus z
     for (; k + 1 < mid; k += 2) {
       const int j0 = partner[k], j1 = partner[k + 1];
-      const Lanes2 dx = lanes(x[3 * j0] - xi, x[3 * j1] - xi);
-      const Lanes2 dy = lanes(x[3 * j0 + 1] - yi, x[3 * j1 + 1] - yi);
+      const Lanes2 a0 = load2(x + 3 * j0) - xi2, a1 = load2(x + 3 * j1) - xi2;  // (dx, dy)
+      const Lanes2 dx = low_lanes(a0, a1), dy = high_lanes(a0, a1);
       const Lanes2 dz = lanes(x[3 * j0 + 2] - zi, x[3 * j1 + 2] - zi);
       const Lanes2 r2 = dx * dx + dy * dy + dz * dz;
       const Lanes2 dij = ri + lanes(radii[j0], radii[j1]);
@@ -194,17 +196,14 @@ Evaluation pair_forces(const Pot& pot_in, const NeighborList& list, const double
       }
       const Lanes2 q = fm / r;
       const Lanes2 fx = q * dx, fy = q * dy, fz = q * dz;
-      fix -= fx[0];
-      fiy -= fy[0];
+      const Lanes2 f0 = low_lanes(fx, fy), f1 = high_lanes(fx, fy);  // (fx, fy) of j0, j1
+      fixy -= f0;
+      fixy -= f1;
       fiz -= fz[0];
-      fix -= fx[1];
-      fiy -= fy[1];
       fiz -= fz[1];
-      f[3 * j0] += fx[0];
-      f[3 * j0 + 1] += fy[0];
+      store2(f + 3 * j0, load2(f + 3 * j0) + f0);
       f[3 * j0 + 2] += fz[0];
-      f[3 * j1] += fx[1];
-      f[3 * j1 + 1] += fy[1];
+      store2(f + 3 * j1, load2(f + 3 * j1) + f1);
       f[3 * j1 + 2] += fz[1];
       if constexpr (S == Sums::all) {
         for (int l = 0; l < 2; ++l) {
@@ -217,6 +216,8 @@ Evaluation pair_forces(const Pot& pot_in, const NeighborList& list, const double
         }
       }
     }
+    fix += fixy[0];  // fix was 0: the same bits as accumulating there
+    fiy += fixy[1];
 #endif
     for (; k < mid; ++k) {
       const int j = partner[k];

@@ -33,6 +33,20 @@ inline Lanes2 lanes(double lo, double hi) {
 inline Lanes2 lane_min(Lanes2 a, Lanes2 b) {
   return _mm_min_pd(b, a);
 }
+/// p[0], p[1] (unaligned) and back.
+inline Lanes2 load2(const double* p) {
+  return _mm_loadu_pd(p);
+}
+inline void store2(double* p, Lanes2 v) {
+  _mm_storeu_pd(p, v);
+}
+/// (a[0], b[0]) and (a[1], b[1]).
+inline Lanes2 low_lanes(Lanes2 a, Lanes2 b) {
+  return _mm_unpacklo_pd(a, b);
+}
+inline Lanes2 high_lanes(Lanes2 a, Lanes2 b) {
+  return _mm_unpackhi_pd(a, b);
+}
 #endif
 
 }  // namespace forcehet
