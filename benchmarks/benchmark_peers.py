@@ -262,10 +262,19 @@ def main():
             "numpy": np.__version__,
         },
     }
-    for method in ("fire", "cg", "lbfgs"):
+    # forcehet's FIRE also with jax-md fire_descent's parameters (its n_min = 5 and
+    # alpha_start = 0.1), for a like-for-like ratio; the step rules still differ (FIRE 2.0's
+    # half step back and initial delay against the original FIRE).
+    jax_like = {"n_delay": 5, "alpha_start": 0.1, "initial_delay": False}
+    for name, method, kw in (
+        ("fire", "fire", {}),
+        ("cg", "cg", {}),
+        ("lbfgs", "lbfgs", {}),
+        ("fire_jax_parameters", "fire", {"fire": jax_like}),
+    ):
 
-        def run(method=method):
-            r = fh.minimize(p, method, force_tol=args.force_tol)
+        def run(method=method, kw=kw):
+            r = fh.minimize(p, method, force_tol=args.force_tol, **kw)
             return {
                 "wall_time": r.wall_time,
                 "steps": r.steps,
@@ -275,8 +284,8 @@ def main():
                 "max_force": r.max_force,
             }
 
-        out[f"forcehet_{method}"] = best_of(args.repeats, run)
-        print(f"forcehet {method}: {out[f'forcehet_{method}']}", flush=True)
+        out[f"forcehet_{name}"] = best_of(args.repeats, run)
+        print(f"forcehet {name}: {out[f'forcehet_{name}']}", flush=True)
     if not args.skip_lammps:
         try:
             run_lammps(p, args.force_tol, out, args.repeats)
@@ -292,6 +301,7 @@ def main():
         ("lammps_fire", "forcehet_fire"),
         ("lammps_cg", "forcehet_cg"),
         ("jax_fire", "forcehet_fire"),
+        ("jax_fire", "forcehet_fire_jax_parameters"),
     ):
         if peer in out:
             ratios[f"{peer} / {ours}"] = out[peer]["wall_time"] / out[ours]["wall_time"]

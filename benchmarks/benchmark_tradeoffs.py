@@ -212,6 +212,8 @@ def main():
     ap.add_argument("--short-steps", action="store_true", help="SHORT_STEPS limits, part 1")
     ap.add_argument("--fire-steps", type=int, default=100_000, help="step limit, part 2")
     ap.add_argument("--part2-n", type=int, default=None, help="N in part 2 (2,000; 500 quick)")
+    ap.add_argument("--part2-labels", default="A2,A1", help="part 2 configurations")
+    ap.add_argument("--variants", default=None, help="comma-separated part 2 variant names")
     ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "tradeoffs.json"))
     args = ap.parse_args()
     out = {
@@ -246,17 +248,23 @@ def main():
             list(range(args.seed, args.seed + args.seeds)),
             fh.DEFAULT_FTOL,
             args.fire_steps,
+            labels=args.part2_labels.split(","),
+            variants=args.variants.split(",") if args.variants else None,
         )
     save()
     print_tables(out)
 
 
-def part2(n, seeds, ftol, max_steps):
+def part2(n, seeds, ftol, max_steps, labels=("A2", "A1"), variants=None):
     rows = []
     for label, phi in (("A2", 0.64), ("A1", 0.742)):
+        if label not in labels:
+            continue
         for seed in seeds:
             p = fh.random_packing(n, phi, seed)
             for method, name, kw in VARIANTS:
+                if variants and name not in variants:
+                    continue
                 res = minimise(p, method, None, max_steps, **kw)
                 rows.append(
                     {
@@ -268,6 +276,8 @@ def part2(n, seeds, ftol, max_steps):
                         "steps": res.steps,
                         "evaluations": res.evaluations,
                         "converged": res.converged,
+                        "max_force": res.max_force,
+                        "relative_force": res.max_force / res.mean_contact_force,
                         "energy": res.energy,
                         "pressure": res.pressure,
                         "z": fh.contacts(res.packing).z_mean,

@@ -34,7 +34,9 @@ def energy_forces(x, radii, box, i, j, k=1.0):
 
 
 def fire(x, radii, box, force_tol, max_steps, skin=0.1):
-    """FIRE 2.0 (semi-implicit Euler), Verlet list rebuilt at skin / 2 displacement."""
+    """FIRE 2.0 (semi-implicit Euler) as forcehet and LAMMPS's min_style fire run it: mixing
+    with |v + dt F| after dt and alpha are updated; after P <= 0 a half step back, forces
+    evaluated there and a restart from v = 0. Verlet list rebuilt at skin / 2 displacement."""
     t0 = time.perf_counter()
     x = x.copy()
     v = np.zeros_like(x)
@@ -44,28 +46,33 @@ def fire(x, radii, box, force_tol, max_steps, skin=0.1):
     dt, alpha, n_pos, evals = 0.1, 0.25, 0, 1
     dt_max, dt_min, n_delay = 0.5, 0.002, 20
     step = 0
+
+    def evaluate():
+        nonlocal i, j, x_ref, evals
+        if np.max(np.linalg.norm(x - x_ref, axis=1)) > 0.5 * skin:
+            i, j = pairs(x, radii, box, skin)
+            x_ref = x.copy()
+        evals += 1
+        return energy_forces(x, radii, box, i, j)
+
     for step in range(1, max_steps + 1):
         if np.sum(f * v) > 0:
             n_pos += 1
             if n_pos > n_delay:
                 dt, alpha = min(dt * 1.1, dt_max), alpha * 0.99
+            kicked = v + dt * f
+            fn = np.linalg.norm(f)
+            v = (1 - alpha) * kicked + alpha * np.linalg.norm(kicked) / fn * f
         else:
             n_pos = 0
             if step >= n_delay:
                 dt = dt * 0.5 if dt * 0.5 >= dt_min else dt
                 alpha = 0.25
             x -= 0.5 * dt * v
-            v[:] = 0
-        v += dt * f
-        fn = np.linalg.norm(f)
-        if fn > 0:
-            v = (1 - alpha) * v + alpha * np.linalg.norm(v) / fn * f
+            e, f = evaluate()
+            v = dt * f
         x += dt * v
-        if np.max(np.linalg.norm(x - x_ref, axis=1)) > 0.5 * skin:
-            i, j = pairs(x, radii, box, skin)
-            x_ref = x.copy()
-        e, f = energy_forces(x, radii, box, i, j)
-        evals += 1
+        e, f = evaluate()
         if np.max(np.linalg.norm(f, axis=1)) <= force_tol:
             break
     fmax = float(np.max(np.linalg.norm(f, axis=1)))

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "forcehet/forces.hpp"
+#include "forcehet/lanes.hpp"
 
 namespace forcehet {
 
@@ -252,14 +253,29 @@ MinimizeResult minimize_fire(FF& ff, PositionsRef x, const StopCriteria& stop,
       // per restart; the stale forces cost 12% more steps on the core benchmark's packing).
       ff.compute_forces(x, f);
     }
-    double v2_new = 0.0;
-    for (long k = 0; k < m; ++k) {  // semi-implicit Euler, m = 1, with the FIRE mixing
+    // Semi-implicit Euler, m = 1, with the FIRE mixing; two components at a time, with |v|^2
+    // in two partial sums (a single running sum is a chain of dependent additions).
+    double v2_lo = 0.0, v2_hi = 0.0;
+    long k = 0;
+#if FORCEHET_LANES2
+    Lanes2 v2_lanes = lanes(0.0, 0.0);
+    for (; k + 1 < m; k += 2) {
+      const Lanes2 fk = load2(fv + k);
+      const Lanes2 vk = keep * (load2(vp + k) + dt * fk) + towards_f * fk;
+      store2(vp + k, vk);
+      store2(xp + k, load2(xp + k) + dt * vk);
+      v2_lanes += vk * vk;
+    }
+    v2_lo = v2_lanes[0];
+    v2_hi = v2_lanes[1];
+#endif
+    for (; k < m; ++k) {
       const double vk = keep * (vp[k] + dt * fv[k]) + towards_f * fv[k];
       vp[k] = vk;
       xp[k] += dt * vk;
-      v2_new += vk * vk;
+      ((k & 1) ? v2_hi : v2_lo) += vk * vk;
     }
-    v2 = v2_new;
+    v2 = v2_lo + v2_hi;
     // Most steps need the forces only; every kTotalsEvery-th step and every progress step
     // also sum the energy (for the runaway check) and the contact forces (<F> of the
     // relative test, which changes slowly). NaN forces are caught on every step.
