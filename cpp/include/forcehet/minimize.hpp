@@ -10,10 +10,12 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <new>
 #include <string>
 
 #include "forcehet/forces.hpp"
 #include "forcehet/lanes.hpp"
+#include "forcehet/workspace.hpp"
 
 namespace forcehet {
 
@@ -201,12 +203,14 @@ MinimizeResult minimize_fire(FF& ff, PositionsRef x, const StopCriteria& stop,
   const auto t0 = std::chrono::steady_clock::now();
   const int n = static_cast<int>(x.rows());
   const long m = 3L * n;
-  Positions f(n, 3), v = Positions::Zero(n, 3);
-  double* xp = x.data();
+  Workspace work(n, 3);  // x (a copy, written back at the end), F and v: see workspace.hpp
+  Eigen::Map<Positions> xw = work.array(0), f = work.array(1), v = work.array(2);
+  xw = x;
+  double* xp = xw.data();
   double* fv = f.data();
   double* vp = v.data();
   MinimizeResult r;
-  Evaluation ev = ff.compute(x, f);
+  Evaluation ev = ff.compute(xw, f);
   const double e_limit = detail::energy_limit(ev.energy, n);
   detail::check_finite(ev, e_limit, 0);
   detail::FireSums sums = detail::fire_sums(fv, vp, n);
@@ -251,7 +255,7 @@ MinimizeResult minimize_fire(FF& ff, PositionsRef x, const StopCriteria& stop,
       }
       // The kick from v = 0 must use the forces where the step back landed (one evaluation
       // per restart; the stale forces cost 12% more steps on the core benchmark's packing).
-      ff.compute_forces(x, f);
+      ff.compute_forces(xw, f);
     }
     // Semi-implicit Euler, m = 1, with the FIRE mixing; two components at a time, with |v|^2
     // in two partial sums (a single running sum is a chain of dependent additions).
@@ -280,7 +284,7 @@ MinimizeResult minimize_fire(FF& ff, PositionsRef x, const StopCriteria& stop,
     // also sum the energy (for the runaway check) and the contact forces (<F> of the
     // relative test, which changes slowly). NaN forces are caught on every step.
     const bool totals = step % kTotalsEvery == 0 || step % stop.progress_every == 0;
-    ev = totals ? ff.compute(x, f) : ff.compute_forces(x, f);
+    ev = totals ? ff.compute(xw, f) : ff.compute_forces(xw, f);
     if (totals) {
       detail::check_finite(ev, e_limit, step);
       mean_force = ev.mean_contact_force();
@@ -289,7 +293,7 @@ MinimizeResult minimize_fire(FF& ff, PositionsRef x, const StopCriteria& stop,
     detail::check_forces(sums.fmax, step);
     bool done = stop.forces_converged(sums.fmax, mean_force);
     if (done && !totals && stop.force_tol <= 0.0) {  // the relative test: confirm with a fresh <F>
-      ev = ff.compute(x, f);
+      ev = ff.compute(xw, f);
       detail::check_finite(ev, e_limit, step);
       mean_force = ev.mean_contact_force();
       done = stop.forces_converged(sums.fmax, mean_force);
@@ -303,6 +307,7 @@ MinimizeResult minimize_fire(FF& ff, PositionsRef x, const StopCriteria& stop,
     }
   }
   r.steps = step;
+  x = xw;
   detail::finish(r, ff, x, sums.fmax, t0);
   return r;
 }
