@@ -11,7 +11,7 @@ LAMMPS: `min_modify norm max`, etol = 0; jax-md: the same test in its while loop
   when needed (`neigh_modify delay 0 every 1 check yes`).
 - jax-md on the CPU, 64-bit: `energy.soft_sphere_neighbor_list(alpha=2, epsilon=2,
   sigma=1)` (epsilon / alpha (1 - r / sigma)^alpha = (1 - r)^2), `minimize.fire_descent`
-  (original FIRE; dt_start 0.1, dt_max 0.5, its other defaults), one jitted while loop;
+  (original FIRE; dt_start and dt_max as forcehet's, its other defaults), one jitted loop;
   compile time reported apart.
 - Energies of the identical input (the unminimised configuration and forcehet's minimum)
   are compared with LAMMPS's to 1e-10 relative.
@@ -19,8 +19,10 @@ LAMMPS: `min_modify norm max`, etol = 0; jax-md: the same test in its while loop
 The PyPI lammps wheel links libmpi.so.12, which the PyPI `mpich` wheel provides under
 sys.prefix/lib; it is preloaded here so that no LD_LIBRARY_PATH is needed.
 
-Each program's wall time is the best of --repeats runs (default 3), one program after the
-other in this one process: this machine's timings scatter by 10-20% from run to run.
+forcehet and LAMMPS run interleaved, one run of each program per round, --repeats rounds
+(default 7), in this one process; each program's time is its best run, with the median
+kept too: this machine's timings scatter by 10-40% from run to run at these durations.
+jax-md (4 s a run) follows with its own --jax-repeats runs.
 
 Run: python benchmarks/benchmark_peers.py [--quick] [--repeats N] [--skip-jax] [--skip-lammps].
 Writes benchmarks/out/peers.json.
@@ -118,11 +120,13 @@ class Lammps:
         self.set_positions(self.p.positions)
         self.lmp.command(f"min_style {style}")
         if style == "fire":  # forcehet's FIRE 2.0 parameters (minimize.hpp FireParams)
-            self.lmp.command("timestep 0.1")
+            fp = fh._core.FireParams()
+            self.lmp.command(f"timestep {fp.dt_start!r}")  # LAMMPS: tmax, tmin in timesteps
             self.lmp.command(
-                "min_modify norm max integrator eulerimplicit tmax 5.0 tmin 0.02 "
-                "delaystep 20 dtgrow 1.1 dtshrink 0.5 alpha0 0.25 "
-                "alphashrink 0.99 halfstepback yes initialdelay yes"
+                f"min_modify norm max integrator eulerimplicit tmax {fp.dt_max / fp.dt_start!r} "
+                f"tmin {fp.dt_min / fp.dt_start!r} delaystep {fp.n_delay} dtgrow {fp.f_inc!r} "
+                f"dtshrink {fp.f_dec!r} alpha0 {fp.alpha_start!r} alphashrink {fp.f_alpha!r} "
+                "halfstepback yes initialdelay " + ("yes" if fp.initial_delay else "no")
             )
         else:
             self.lmp.command("min_modify norm max")
@@ -145,15 +149,26 @@ class Lammps:
         }
 
 
-def best_of(repeats, run):
-    """The run (a dict with wall_time) with the least wall time of `repeats` calls."""
-    runs = [run() for _ in range(repeats)]
-    best = min(runs, key=lambda r: r["wall_time"])
-    best["wall_times"] = [r["wall_time"] for r in runs]
-    return best
+def interleaved(runners: dict, repeats: int) -> dict:
+    """Run every runner once per round, `repeats` rounds, so that a noisy spell of this
+    shared machine falls on all programs alike; keep each one's fastest run, with all its
+    times and their median."""
+    runs = {name: [] for name in runners}
+    for _ in range(repeats):
+        for name, run in runners.items():
+            runs[name].append(run())
+            print(f"{name}: {runs[name][-1]['wall_time']:.3f} s", flush=True)
+    out = {}
+    for name, rs in runs.items():
+        best = dict(min(rs, key=lambda r: r["wall_time"]))
+        best["wall_times"] = [r["wall_time"] for r in rs]
+        best["median_wall_time"] = float(np.median(best["wall_times"]))
+        out[name] = best
+    return out
 
 
-def run_lammps(p, force_tol, out, repeats):
+def lammps_runners(p, force_tol, out) -> dict:
+    """Energy agreement on identical input (into out), then one runner per min_style."""
     lmp = Lammps(p)
     e_fh, e_lmp = fh.energy(p), lmp.energy(p.positions)
     relaxed = fh.minimize(p, "cg", force_tol=force_tol).packing
@@ -162,13 +177,18 @@ def run_lammps(p, force_tol, out, repeats):
         "start": {"forcehet": e_fh, "lammps": e_lmp, "relative": abs(e_fh - e_lmp) / e_fh},
         "minimum": {"forcehet": e_fh2, "lammps": e_lmp2, "relative": abs(e_fh2 - e_lmp2) / e_fh2},
     }
-    for style in ("fire", "cg"):
-        r = best_of(repeats, lambda style=style: lmp.minimize(style, force_tol))
-        # The stopping rule checked independently on LAMMPS's final positions.
-        f = fh.forces(p.with_positions(lmp.positions()))
-        r["fmax_forcehet"] = float(np.linalg.norm(f, axis=1).max())
-        out[f"lammps_{style}"] = r
-        print(f"lammps {style}: {r}", flush=True)
+
+    def runner(style):
+        def run():
+            r = lmp.minimize(style, force_tol)
+            # The stopping rule checked independently on LAMMPS's final positions.
+            f = fh.forces(p.with_positions(lmp.positions()))
+            r["fmax_forcehet"] = float(np.linalg.norm(f, axis=1).max())
+            return r
+
+        return run
+
+    return {"lammps_fire": runner("fire"), "lammps_cg": runner("cg")}
 
 
 # ----------------------------------------------------------------------------- jax-md
@@ -193,7 +213,10 @@ def run_jax(p, force_tol, out, max_steps, repeats):
         "forcehet": fh.energy(p),
         "relative": abs(e_jax - fh.energy(p)) / fh.energy(p),
     }
-    init_fn, apply_fn = minimize.fire_descent(energy_fn, shift, dt_start=0.1, dt_max=0.5)
+    fp = fh._core.FireParams()  # the same time steps as forcehet's FIRE
+    init_fn, apply_fn = minimize.fire_descent(
+        energy_fn, shift, dt_start=fp.dt_start, dt_max=fp.dt_max
+    )
 
     def fmax(force):
         return jnp.max(jnp.sqrt(jnp.sum(force**2, axis=1)))
@@ -227,6 +250,7 @@ def run_jax(p, force_tol, out, max_steps, repeats):
     out["jax_fire"] = {
         "wall_time": wall,
         "wall_times": walls,
+        "median_wall_time": float(np.median(walls)),
         "compile_time": compile_time,
         "steps": int(steps),
         "evaluations": int(steps) + 1,
@@ -245,7 +269,8 @@ def main():
     ap.add_argument("--skip-jax", action="store_true")
     ap.add_argument("--skip-lammps", action="store_true")
     ap.add_argument("--jax-max-steps", type=int, default=20_000)
-    ap.add_argument("--repeats", type=int, default=3, help="best of so many runs each")
+    ap.add_argument("--repeats", type=int, default=7, help="rounds of forcehet and LAMMPS")
+    ap.add_argument("--jax-repeats", type=int, default=3, help="runs of jax-md")
     ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "peers.json"))
     args = ap.parse_args()
     p = vacancy_config(8 if args.quick else 16, 0.06, seed=0)
@@ -253,6 +278,7 @@ def main():
         "n": p.n,
         "force_tol": args.force_tol,
         "repeats": args.repeats,
+        "jax_repeats": args.jax_repeats,
         "load_average_start": os.getloadavg(),
         "versions": {
             "forcehet": fh.__version__,
@@ -266,6 +292,7 @@ def main():
     # alpha_start = 0.1), for a like-for-like ratio; the step rules still differ (FIRE 2.0's
     # half step back and initial delay against the original FIRE).
     jax_like = {"n_delay": 5, "alpha_start": 0.1, "initial_delay": False}
+    runners = {}
     for name, method, kw in (
         ("fire", "fire", {}),
         ("cg", "cg", {}),
@@ -284,16 +311,16 @@ def main():
                 "max_force": r.max_force,
             }
 
-        out[f"forcehet_{name}"] = best_of(args.repeats, run)
-        print(f"forcehet {name}: {out[f'forcehet_{name}']}", flush=True)
+        runners[f"forcehet_{name}"] = run
     if not args.skip_lammps:
         try:
-            run_lammps(p, args.force_tol, out, args.repeats)
+            runners.update(lammps_runners(p, args.force_tol, out))
         except (ImportError, OSError) as exc:
             out["lammps_error"] = repr(exc)
+    out.update(interleaved(runners, args.repeats))
     if not args.skip_jax:
         try:
-            run_jax(p, args.force_tol, out, args.jax_max_steps, args.repeats)
+            run_jax(p, args.force_tol, out, args.jax_max_steps, args.jax_repeats)
         except ImportError as exc:
             out["jax_error"] = repr(exc)
     ratios = {}
@@ -305,6 +332,9 @@ def main():
     ):
         if peer in out:
             ratios[f"{peer} / {ours}"] = out[peer]["wall_time"] / out[ours]["wall_time"]
+            ratios[f"{peer} / {ours}, medians"] = (
+                out[peer]["median_wall_time"] / out[ours]["median_wall_time"]
+            )
             if out[peer].get("evaluations"):
                 ratios[f"{peer} / {ours} per evaluation"] = (
                     out[peer]["wall_time"] / out[peer]["evaluations"]

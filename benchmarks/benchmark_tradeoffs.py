@@ -2,7 +2,7 @@
 
 Part 1 (protocol (i) at N = 16,384): C2, C6, C10 (fcc 16^3, a fraction 0.012, 0.06, 0.18
 removed with default_rng(seed), back to phi = 0.742) and A1 (random_packing(16384, 0.742,
-seed)); each minimised by FIRE, CG and L-BFGS from the same start to a max net force
+seed)); each minimised by FIRE, CG, L-BFGS and the MD quench from the same start to a max net force
 force_tol = 1e-4 .. 1e-13 (absolute, k d0; as the core benchmark's "max net force of 1e-13").
 The relative ftol = force_tol / <F> is recorded too (<F> is 9e-3 for C2 and 4e-2 for C6
 after the compression back to phi = 0.742). A relative ftol far below the round-off floor
@@ -42,11 +42,11 @@ FTOLS = [1e-4, 1e-6, 1e-8, 1e-10, 1e-11, 1e-12, 1e-13]  # force_tol, k d0
 WITH_MODES = False
 #: Sweep the skin too (off with --no-skin).
 WITH_SKIN = True
-SWEEP_STEPS = {"fire": 60_000, "cg": 20_000, "lbfgs": 20_000}
+SWEEP_STEPS = {"fire": 60_000, "cg": 20_000, "lbfgs": 20_000, "md": 300_000}
 #: Tighter limits (--short-steps), for a loaded machine: a run that needs more is slower than
 #: any converged one anyway, and is recorded as not converged.
-SHORT_STEPS = {"fire": 15_000, "cg": 5_000, "lbfgs": 5_000}
-METHODS = ("fire", "cg", "lbfgs")
+SHORT_STEPS = {"fire": 15_000, "cg": 5_000, "lbfgs": 5_000, "md": 60_000}
+METHODS = ("fire", "cg", "lbfgs", "md")  # md: the quench (damped MD, forcehet.dynamics)
 LABELS = {"C2": 0.012, "C6": 0.06, "C10": 0.18}
 SKINS = [0.02, 0.05, 0.1, 0.2, 0.3, 0.5]
 
@@ -265,9 +265,12 @@ def part2(n, seeds, ftol, max_steps, labels=("A2", "A1"), variants=None):
             for method, name, kw in VARIANTS:
                 if variants and name not in variants:
                     continue
+                cpu0 = time.process_time()  # CPU time: robust where the load varies
                 res = minimise(p, method, None, max_steps, **kw)
+                cpu = time.process_time() - cpu0
                 rows.append(
                     {
+                        "cpu_time": cpu,
                         "label": label,
                         "n": p.n,
                         "seed": seed,
@@ -284,8 +287,8 @@ def part2(n, seeds, ftol, max_steps, labels=("A2", "A1"), variants=None):
                     }
                 )
                 print(
-                    f"{label} seed={seed} {name}: {res.wall_time:.2f}s {res.steps} steps "
-                    f"conv={res.converged}",
+                    f"{label} seed={seed} {name}: {res.wall_time:.2f}s (cpu {cpu:.2f}s) "
+                    f"{res.steps} steps conv={res.converged}",
                     flush=True,
                 )
     return rows

@@ -44,7 +44,7 @@ def fire(x, radii, box, force_tol, max_steps, skin=0.1):
     x_ref = x.copy()
     e, f = energy_forces(x, radii, box, i, j)
     dt, alpha, n_pos, evals = 0.1, 0.25, 0, 1
-    dt_max, dt_min, n_delay = 0.5, 0.002, 20
+    dt_max, dt_min, n_delay = 0.25, 0.002, 20  # forcehet's FireParams defaults
     step = 0
 
     def evaluate():

@@ -123,11 +123,22 @@ def _choose(cells, fraction, label, phi, seed):
 
 
 #: Default minimisers per regime, the fastest to the default tolerance measured in
-#: docs/tradeoffs.md: CG for crystal-like packings (fewest seconds per decade of tolerance),
-#: L-BFGS for amorphous ones (near jamming FIRE does not reach 1e-10 in 1e5 steps; L-BFGS
-#: needs 3.9x fewer evaluations than CG on A2).
+#: docs/tradeoffs.md at N = 2,000 and 16,384. CG for crystal-like packings (fewest seconds
+#: per decade of tolerance) and for amorphous ones deep in the jammed phase (A1 at N =
+#: 16,384: CG 7.3 s, L-BFGS 9.1 s, FIRE 15 s); L-BFGS near jamming (A2: the fastest at
+#: N = 2,000 on both seeds; at 16,384 214 s against CG's 387 s and FIRE's 179 s, whose step
+#: count there swings by 2-3x with round-off, and which missed 1e5 steps at N = 2,000).
 CRYSTAL_METHOD = "cg"
 AMORPHOUS_METHOD = "lbfgs"
+DEEP_AMORPHOUS_METHOD = "cg"
+#: Amorphous packings at or above this packing fraction count as deep in the jammed phase
+#: (phi_J ~ 0.64 for monodisperse spheres; A1 is at 0.742, A2 at 0.64).
+DEEP_PHI = 0.70
+
+
+def amorphous_method(phi: float) -> str:
+    """The default minimiser of `amorphous` at packing fraction phi (see DEEP_PHI)."""
+    return DEEP_AMORPHOUS_METHOD if phi >= DEEP_PHI else AMORPHOUS_METHOD
 
 
 def vacancies(
@@ -204,7 +215,7 @@ def amorphous(
     phi: float,
     *,
     seed: int,
-    method: str = AMORPHOUS_METHOD,
+    method: str | None = None,
     ftol: float = DEFAULT_FTOL,
     **minimize_kwargs,
 ) -> ProtocolResult:
@@ -214,7 +225,9 @@ def amorphous(
         n: number of particles, >= 2.
         phi: packing fraction in (0, 1): PHI_A1 = 0.742, PHI_A2 = 0.64.
         seed: seed (>= 0) of the random initial positions.
-        method, ftol, minimize_kwargs: passed to forcehet.minimize.
+        method: minimiser; None picks `amorphous_method(phi)` (CG deep in the jammed phase,
+            L-BFGS near jamming).
+        ftol, minimize_kwargs: passed to forcehet.minimize.
 
     Returns:
         ProtocolResult. Check `.jammed`: below jamming a draw relaxes to an unjammed state
@@ -223,6 +236,8 @@ def amorphous(
     n = integer(n, "n", low=2)
     phi = real_number(phi, "phi", low=0.0, high=1.0, low_open=True, high_open=True)
     seed = integer(seed, "seed", low=0)
+    if method is None:
+        method = amorphous_method(phi)
     initial = random_packing(n, phi, seed)
     params = dict(
         protocol="amorphous",

@@ -53,7 +53,11 @@ struct StopCriteria {
 /// unit masses. Times in units of sqrt(m / k).
 struct FireParams {
   double dt_start = 0.1;
-  double dt_max = 0.5;
+  /// With V = k (d - r)^2 a contact's stiffness is 2k, and the stiffest modes of a packing
+  /// (omega^2 up to ~8 z k) put dt = 0.5 at the edge of the semi-implicit Euler's stability,
+  /// where FIRE keeps resetting. 0.25 took 2x fewer steps than 0.5 on C2 and C6, 4.8x fewer
+  /// on C10, 5x fewer on A1 (N = 16,384, docs/tradeoffs.md), and 0.35 was between the two.
+  double dt_max = 0.25;
   double dt_min = 0.002;
   long n_delay = 20;  ///< steps with P > 0 before dt may grow
   double f_inc = 1.1;
