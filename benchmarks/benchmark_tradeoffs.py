@@ -74,7 +74,11 @@ def lowest_mode(p: fh.Packing):
         return None
     from forcehet.modes import modes
 
-    return modes(p, k=1).lowest_frequency
+    try:
+        return modes(p, k=1).lowest_frequency
+    except RuntimeError as exc:  # a loose run may stop short of a minimum (a negative mode)
+        print(f"  no lowest mode: {exc}", flush=True)
+        return float("nan")
 
 
 def observe(res) -> dict:
