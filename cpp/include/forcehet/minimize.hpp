@@ -156,6 +156,24 @@ void finish(MinimizeResult& r, FF& ff, ConstPositionsRef x, double fmax,
   r.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+/// FIRE's and CG's steps sum only the forces; every kTotalsEvery-th step and every progress
+/// step also sum the energy (for the runaway check) and the contact forces (<F> of the
+/// relative test, which changes slowly).
+constexpr long kTotalsEvery = 16;
+inline bool totals_step(const StopCriteria& stop, long step) {
+  return step % kTotalsEvery == 0 || step % stop.progress_every == 0;
+}
+
+/// The relative test passed with the <F> of an earlier step: evaluate everything at x (forces
+/// into f, which may be the same forces again or scratch) and return the fresh <F>.
+template <class FF, class F>
+double fresh_mean_force(FF& ff, ConstPositionsRef x, F&& f, Evaluation& ev, double e_limit,
+                        long step) {
+  ev = ff.compute(x, f);
+  check_finite(ev, e_limit, step);
+  return ev.mean_contact_force();
+}
+
 inline bool report(const ProgressFn& progress, const StopCriteria& stop, long step, long evals,
                    const Evaluation& ev, double fmax) {
   if (!progress || step % stop.progress_every != 0) return true;
@@ -220,7 +238,6 @@ MinimizeResult minimize_fire(FF& ff, PositionsRef x, const StopCriteria& stop,
   detail::FireSums sums = detail::fire_sums(fv, vp, n);
   detail::check_forces(sums.fmax, 0);
   double mean_force = ev.mean_contact_force();  // <F> from the last step that summed it
-  constexpr long kTotalsEvery = 16;
   double dt = fp.dt_start, alpha = fp.alpha_start, v2 = 0.0;
   long n_positive = 0, n_negative = 0, step = 0;
   r.stopped_by = "max_steps";
@@ -284,10 +301,9 @@ MinimizeResult minimize_fire(FF& ff, PositionsRef x, const StopCriteria& stop,
       ((k & 1) ? v2_hi : v2_lo) += vk * vk;
     }
     v2 = v2_lo + v2_hi;
-    // Most steps need the forces only; every kTotalsEvery-th step and every progress step
-    // also sum the energy (for the runaway check) and the contact forces (<F> of the
-    // relative test, which changes slowly). NaN forces are caught on every step.
-    const bool totals = step % kTotalsEvery == 0 || step % stop.progress_every == 0;
+    // Most steps need the forces only (detail::totals_step); NaN forces are caught on every
+    // step.
+    const bool totals = detail::totals_step(stop, step);
     ev = totals ? ff.compute(xw, f) : ff.compute_forces(xw, f);
     if (totals) {
       detail::check_finite(ev, e_limit, step);
@@ -297,9 +313,7 @@ MinimizeResult minimize_fire(FF& ff, PositionsRef x, const StopCriteria& stop,
     detail::check_forces(sums.fmax, step);
     bool done = stop.forces_converged(sums.fmax, mean_force);
     if (done && !totals && stop.force_tol <= 0.0) {  // the relative test: confirm with a fresh <F>
-      ev = ff.compute(xw, f);
-      detail::check_finite(ev, e_limit, step);
-      mean_force = ev.mean_contact_force();
+      mean_force = detail::fresh_mean_force(ff, xw, f, ev, e_limit, step);
       done = stop.forces_converged(sums.fmax, mean_force);
     }
     if (done) {
@@ -333,10 +347,9 @@ MinimizeResult minimize_cg(FF& ff, PositionsRef x, const StopCriteria& stop,
   detail::check_forces(fmax, 0);
   d = f;
   // As in FIRE, most evaluations need the forces only (the line search uses F . d); the
-  // energy and <F> are summed every kTotalsEvery-th iteration, on progress steps, at a
-  // candidate minimum (to confirm the relative test with a fresh <F>) and always when the
-  // energy test (etol > 0) needs consecutive energies.
-  constexpr long kTotalsEvery = 16;
+  // energy and <F> are summed on detail::totals_step iterations, at a candidate minimum (to
+  // confirm the relative test with a fresh <F>) and always when the energy test (etol > 0)
+  // needs consecutive energies.
   double mean_force = ev.mean_contact_force();
   double alpha_guess = 0.05;  // units 1/k: a step x += alpha F of about one inverse stiffness
   long step = 0;
@@ -359,8 +372,7 @@ MinimizeResult minimize_cg(FF& ff, PositionsRef x, const StopCriteria& stop,
     double a_prev = 0.0, g_prev = g0;
     double a = std::min(alpha_guess, cp.max_move / dmax);
     const double e_before = ev.energy;
-    const bool totals =
-        stop.etol > 0.0 || step % kTotalsEvery == 0 || step % stop.progress_every == 0;
+    const bool totals = stop.etol > 0.0 || detail::totals_step(stop, step);
     auto evaluate = [&] {
       ev = totals ? ff.compute(x, ftrial) : ff.compute_forces(x, ftrial);
       if (totals) detail::check_finite(ev, e_limit, step);
@@ -392,11 +404,8 @@ MinimizeResult minimize_cg(FF& ff, PositionsRef x, const StopCriteria& stop,
     fmax = max_force(f);
     detail::check_forces(fmax, step);
     if (totals) mean_force = ev.mean_contact_force();
-    if (!totals && stop.force_tol <= 0.0 && stop.forces_converged(fmax, mean_force)) {
-      ev = ff.compute(x, ftrial);  // a candidate minimum: a fresh <F> (ftrial is scratch)
-      detail::check_finite(ev, e_limit, step);
-      mean_force = ev.mean_contact_force();
-    }
+    if (!totals && stop.force_tol <= 0.0 && stop.forces_converged(fmax, mean_force))
+      mean_force = detail::fresh_mean_force(ff, x, ftrial, ev, e_limit, step);  // ftrial: scratch
     if (const char* why = detail::converged_by(stop, fmax, mean_force, ev, e_before)) {
       r.converged = true;
       r.stopped_by = why;
