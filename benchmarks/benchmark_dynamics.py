@@ -22,8 +22,8 @@ import numpy as np
 
 import forcehet as fh
 from forcehet import _core
-from forcehet.dynamics import maxwell_boltzmann, run_md
-from forcehet.sediment import sediment
+from forcehet.protocols.sedimentation import sediment
+from forcehet.relax.md import maxwell_boltzmann, run_md
 
 OUT = Path(__file__).resolve().parent / "out"
 

@@ -44,7 +44,7 @@ def measure(cells: int, k: int, solver: str) -> dict:
     import forcehet as fh
     from _c6 import c6_packing
     from forcehet import _core
-    from forcehet.modes import hessian
+    from forcehet.vibrations.normal_modes import hessian
 
     p, meta = c6_packing(cells)
     H = hessian(p)

@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 from forcehet import analysis, protocols
-from forcehet.labels import LABELS
+from forcehet.protocols.labels import LABELS
 
 
 def run(labels, methods, cells, seed):

@@ -72,7 +72,7 @@ def lowest_mode(p: fh.Packing):
     """Lowest nonzero frequency (forcehet.modes), when WITH_MODES is set; None otherwise."""
     if not WITH_MODES:
         return None
-    from forcehet.modes import modes
+    from forcehet.vibrations.normal_modes import modes
 
     try:
         return modes(p, k=1).lowest_frequency

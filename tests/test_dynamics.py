@@ -8,7 +8,7 @@ import pytest
 
 import forcehet as fh
 from forcehet import _core
-from forcehet.dynamics import (
+from forcehet.relax.md import (
     default_dt,
     maxwell_boltzmann,
     quench,

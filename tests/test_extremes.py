@@ -19,9 +19,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 import forcehet as fh
-from forcehet import relative
-from forcehet.jamming import jammed
-from forcehet.modes import ZERO_TOL
+from forcehet.protocols.jamming import jammed
+from forcehet.vibrations import relative
+from forcehet.vibrations.normal_modes import ZERO_TOL
 
 EPS = np.finfo(float).eps
 PHI = 0.742

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import forcehet as fh
-from forcehet.glass import fcc_order, glass, melted_crystal
+from forcehet.protocols.heat_quench import fcc_order, glass, melted_crystal
 
 
 def test_fcc_order_of_crystal_and_random():

@@ -7,7 +7,7 @@ import pytest
 import scipy.sparse as sp
 
 import forcehet as fh
-from forcehet.modes import hessian
+from forcehet.vibrations.normal_modes import hessian
 
 PHI_FCC = np.sqrt(2.0) * np.pi / 6.0
 

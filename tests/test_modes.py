@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import forcehet as fh
-from forcehet import relative
-from forcehet.modes import hessian, modes
+from forcehet.vibrations import relative
+from forcehet.vibrations.normal_modes import hessian, modes
 
 PHI = 0.742
 PHI_FCC = np.sqrt(2.0) * np.pi / 6.0

@@ -2,8 +2,8 @@
 
 import pytest
 
-from forcehet.labels import LABELS
-from forcehet.plan import PAPER, QUICK, SCALES, jobs, scale
+from forcehet.protocols.labels import LABELS
+from forcehet.study.plan import PAPER, QUICK, SCALES, jobs, scale
 
 
 def test_scales_by_name():

@@ -8,7 +8,7 @@ import pytest
 
 import forcehet as fh
 from forcehet import analysis, protocols
-from forcehet.labels import LABELS, WEAK_LABELS
+from forcehet.protocols.labels import LABELS, WEAK_LABELS
 
 P_FCC = 3.8694006206e-3
 

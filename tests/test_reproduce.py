@@ -6,7 +6,7 @@ import json
 import pytest
 
 from forcehet.cli import main
-from forcehet.reproduce import STORE_NAME, reproduce
+from forcehet.study.reproduce import STORE_NAME, reproduce
 
 FIGURES = [
     "fig01_pz",

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import forcehet as fh
-from forcehet.sediment import (
+from forcehet.protocols.sedimentation import (
     normal_stress_profile,
     phi_profile,
     sediment,

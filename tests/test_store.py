@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 import forcehet as fh
-from forcehet import store_journal
 from forcehet.store import FORMAT_VERSION, Store, StoreError
+from forcehet.store import journal as store_journal
 
 PYTHON_DIR = os.path.dirname(os.path.dirname(os.path.abspath(fh.__file__)))
 
@@ -249,7 +249,7 @@ def test_foreign_and_damaged_files_raise_store_error(tmp_path):
 
 
 def test_provenance_fields():
-    from forcehet import provenance
+    from forcehet.store import provenance
 
     info = provenance.collect()
     assert info["forcehet_version"] == fh.__version__

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from forcehet.plan import Job
-from forcehet.sweep import run_jobs
+from forcehet.study.plan import Job
+from forcehet.study.sweep import run_jobs
 
 JOBS = [
     Job(f"i/{lab}/seed{s}", "vacancies", {"cells": 3, "label": lab, "seed": s})

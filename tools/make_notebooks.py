@@ -14,7 +14,7 @@ from IPython.display import Image, display
 
 from forcehet import figures
 from forcehet.figures import StudyData
-from forcehet.reproduce import STORE_NAME, compute
+from forcehet.study.reproduce import STORE_NAME, compute
 from forcehet.store import Store
 
 # The store to draw from: FORCEHET_STORE, or results/study.h5 (made by

@@ -3,41 +3,69 @@
 A C++17 core (forcehet._core) under a NumPy API. Units (docs/physics.md): particle mass
 m = 1, spring constant k = 1, large diameter d0 = 1; V(r) = k (d_ij - r)^2 for r < d_ij.
 
-The names here are the public API; the subpackages `analysis` (observables), `interop`
-(MDAnalysis, H5MD, LAMMPS, extended XYZ), `figures` and the modules `protocols`,
-`relative`, `dynamics`, `sediment` (protocol iii: `sediment.sediment`) and `glass`
-(`glass.glass`) hold the rest. (`forcehet.modes`, `forcehet.minimize` and
-`forcehet.contacts` are the functions; their modules are imported as
-`from forcehet.modes import Modes` and so on.)
+The names here are the public API. The layers below them (ARCHITECTURE.md), bottom up:
+``system`` (Packing, lattices, Model, energy and forces, contacts), ``relax`` (minimisers
+and MD), ``vibrations`` (Hessian, modes), ``analysis`` (observables), ``protocols`` (every
+way the study makes a packing: ``forcehet.protocols.NAME``), ``store``, ``interop``,
+``figures``, ``study`` (plan, jobs, the reproduction) and the command line ``cli``.
 """
 
-from . import analysis, dynamics, glass, interop, protocols, relative, sediment
-from ._core import __version__
-from .contacts import MIN_CONTACTS, Contacts, contacts
-from .dynamics import quench, run_md
-from .errors import ConvergenceWarning
-from .forces import energy, evaluate, forces, pressure, stress
-from .glass import melted_crystal
-from .jamming import jammed
-from .labels import LABELS, WEAK_LABELS
-from .lattice import PHI_FCC, fcc, random_packing
-from .minimize import DEFAULT_FTOL, DEFAULT_SKIN, MinimizeResult, minimize
-from .modes import Modes, hessian, modes
-from .packing import Packing
-from .protocols import ProtocolResult, amorphous, bidisperse, vacancies
-from .sediment import sediment_amorphous
-from .store import Store, StoreError, StoreRecord
+from forcehet import analysis, interop, protocols, relax, store, system, vibrations
+from forcehet._core import __version__
+from forcehet.errors import ConvergenceWarning
+from forcehet.protocols import (
+    LABELS,
+    WEAK_LABELS,
+    ProtocolResult,
+    amorphous,
+    bidisperse,
+    glass,
+    jammed,
+    melted_crystal,
+    sediment,
+    sediment_amorphous,
+    vacancies,
+)
+from forcehet.relax import (
+    DEFAULT_FTOL,
+    MdRun,
+    MinimizeResult,
+    minimize,
+    quench,
+    run_md,
+)
+from forcehet.store import Store, StoreError, StoreRecord
+from forcehet.system import (
+    MIN_CONTACTS,
+    PHI_FCC,
+    Contacts,
+    Packing,
+    contacts,
+    energy,
+    evaluate,
+    fcc,
+    forces,
+    pressure,
+    random_packing,
+    stress,
+)
+from forcehet.system.model import DEFAULT_SKIN, HARMONIC, POTENTIALS, Model
+from forcehet.vibrations import Modes, hessian, modes
 
 __all__ = [
     "DEFAULT_FTOL",
     "DEFAULT_SKIN",
+    "HARMONIC",
     "LABELS",
     "MIN_CONTACTS",
     "PHI_FCC",
+    "POTENTIALS",
     "WEAK_LABELS",
     "Contacts",
     "ConvergenceWarning",
+    "MdRun",
     "MinimizeResult",
+    "Model",
     "Modes",
     "Packing",
     "ProtocolResult",
@@ -49,7 +77,6 @@ __all__ = [
     "analysis",
     "bidisperse",
     "contacts",
-    "dynamics",
     "energy",
     "evaluate",
     "fcc",
@@ -65,10 +92,13 @@ __all__ = [
     "protocols",
     "quench",
     "random_packing",
-    "relative",
+    "relax",
     "run_md",
     "sediment",
     "sediment_amorphous",
+    "store",
     "stress",
+    "system",
     "vacancies",
+    "vibrations",
 ]

@@ -48,7 +48,7 @@ def _writable_dir(path: str) -> Path:
 
 
 def _cmd_demo(args) -> int:
-    from .demo import demo
+    from forcehet.study.demo import demo
 
     r = demo(cells=args.cells, fraction=args.fraction, seed=args.seed, method=args.method)
     print(
@@ -67,8 +67,8 @@ def _cmd_demo(args) -> int:
 
 
 def _cmd_reproduce(args) -> int:
-    from .plan import SCALES
-    from .reproduce import reproduce
+    from forcehet.study.plan import SCALES
+    from forcehet.study.reproduce import reproduce
 
     if args.scale not in SCALES:
         raise UsageError(f"--scale must be one of {list(SCALES)}, got {args.scale!r}")
@@ -113,16 +113,16 @@ def _scene_from_args(args) -> tuple:
 
 
 def _cmd_run(args) -> int:
-    from .jobs import run_job
-    from .plan import Job
-    from .store import Store
+    from forcehet.store.results import Store
+    from forcehet.study.jobs import run_job
+    from forcehet.study.plan import Job
 
     kind, params = _scene_from_args(args)
     if kind not in PROTOCOL_KINDS:
         raise UsageError(f"protocol must be one of {list(PROTOCOL_KINDS)}, got {kind!r}")
     label = params.get("label")
     if label is not None:
-        from .labels import LABELS
+        from forcehet.protocols.labels import LABELS
 
         if label not in LABELS:
             raise UsageError(f"--label must be one of {list(LABELS)}, got {label!r}")
@@ -150,7 +150,7 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_figures(args) -> int:
-    from .reproduce import draw
+    from forcehet.study.reproduce import draw
 
     if not Path(args.store).is_file():
         raise UsageError(f"store {args.store}: no such file")
@@ -161,7 +161,7 @@ def _cmd_figures(args) -> int:
 
 
 def _cmd_show(args) -> int:
-    from .store import Store
+    from forcehet.store.results import Store
 
     if not Path(args.store).is_file():
         raise UsageError(f"store {args.store}: no such file")

@@ -4,13 +4,17 @@ Every observable is taken over the mechanically stable backbone: rattlers (fewer
 contacts, removed iteratively) and their contacts are left out. Units: d0 = 1, k = 1.
 """
 
-from .angles import THETA_BINS, contact_angles
-from .coordination import PZ_MAX, Z_FCC, coordination
-from .ensemble import ensemble_mean
-from .force_distribution import force_distribution, gaussian_peak_fit, pooled_force_distribution
-from .observe import observe
-from .rdf import radial_distribution
-from .stress import fcc_pressure, particle_pressure, particle_stress, stress_map
+from forcehet.analysis.angles import THETA_BINS, contact_angles
+from forcehet.analysis.coordination import PZ_MAX, Z_FCC, coordination
+from forcehet.analysis.ensemble import ensemble_mean
+from forcehet.analysis.force_distribution import (
+    force_distribution,
+    gaussian_peak_fit,
+    pooled_force_distribution,
+)
+from forcehet.analysis.observe import observe
+from forcehet.analysis.rdf import radial_distribution
+from forcehet.analysis.stress import fcc_pressure, particle_pressure, particle_stress, stress_map
 
 __all__ = [
     "PZ_MAX",

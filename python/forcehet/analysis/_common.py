@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from ..contacts import Contacts, contacts
-from ..packing import Packing
+from forcehet.system.contact_network import Contacts, contacts
+from forcehet.system.packing import Packing
 
 
 def as_contacts(obj, contacts_: Contacts | None = None) -> Contacts:

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import _core
-from .._validate import integer
-from ._common import as_contacts
+from forcehet import _core
+from forcehet._validate import integer
+from forcehet.analysis._common import as_contacts
 
 #: Default bins on [0, 180] degrees: odd and not a multiple of 3, so that the fcc angles
 #: 60, 90 and 120 never fall on a bin edge (90 sits at a bin centre); width 1.03 degrees.

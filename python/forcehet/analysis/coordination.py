@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._common import as_contacts
+from forcehet.analysis._common import as_contacts
 
 #: The coordination of every particle of the fcc crystal.
 Z_FCC = 12

@@ -27,7 +27,7 @@ import warnings
 
 import numpy as np
 
-from .._validate import integer, real_array, real_number
+from forcehet._validate import integer, real_array, real_number
 
 LIN_WIDTH = 1.0 / 25.5
 LOG_BINS_PER_DECADE = 10

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..forces import evaluate
-from ..packing import Packing
-from ._common import as_contacts
-from .angles import THETA_BINS, contact_angles
-from .coordination import coordination
-from .force_distribution import force_distribution, gaussian_peak_fit
-from .rdf import radial_distribution
-from .stress import particle_pressure
+from forcehet.analysis._common import as_contacts
+from forcehet.analysis.angles import THETA_BINS, contact_angles
+from forcehet.analysis.coordination import coordination
+from forcehet.analysis.force_distribution import force_distribution, gaussian_peak_fit
+from forcehet.analysis.rdf import radial_distribution
+from forcehet.analysis.stress import particle_pressure
+from forcehet.system.evaluation import evaluate
+from forcehet.system.packing import Packing
 
 
 def observe(

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import _core
-from .._validate import integer, real_number
-from ..packing import Packing
+from forcehet import _core
+from forcehet._validate import integer, real_number
+from forcehet.system.packing import Packing
 
 #: Default bin width of g(r), units of d0.
 RDF_WIDTH = 0.01

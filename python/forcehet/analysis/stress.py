@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import _core
-from .._validate import integer, real_number
-from ..lattice import PHI_FCC
-from ._common import as_contacts
+from forcehet import _core
+from forcehet._validate import integer, real_number
+from forcehet.analysis._common import as_contacts
+from forcehet.system.lattice import PHI_FCC
 
 
 def fcc_pressure(phi: float, k: float = 1.0) -> float:
@@ -89,7 +89,7 @@ def stress_map(
         "map_err" (n_a, n_b) its standard error (0 for one realisation); "p_reference";
         "n_realisations"; "axis"; "grid" (2,).
     """
-    from ..packing import Packing
+    from forcehet.system.packing import Packing
 
     if isinstance(packings, Packing):
         packings = [packings]

@@ -9,11 +9,11 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
-from .data import StudyData
-from .dynamics import fig7, fig8
-from .forces import fig4, fig5, peak_table
-from .structure import delta_z_table, fig1, fig2, fig3, fig6, weak_regime_slope
-from .vibrations import fig9, fig10, relative_table
+from forcehet.figures.data import StudyData
+from forcehet.figures.dynamics import fig7, fig8
+from forcehet.figures.forces import fig4, fig5, peak_table
+from forcehet.figures.structure import delta_z_table, fig1, fig2, fig3, fig6, weak_regime_slope
+from forcehet.figures.vibrations import fig9, fig10, relative_table
 
 log = logging.getLogger(__name__)
 

@@ -10,7 +10,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ..labels import LABELS
+from forcehet.protocols.labels import LABELS
 
 
 class StudyData:

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..labels import LABELS
-from .forces import pf_panel, pooled_pf
-from .structure import _pz_panel, mean_theta
-from .style import figure, save
+from forcehet.figures.forces import pf_panel, pooled_pf
+from forcehet.figures.structure import _pz_panel, mean_theta
+from forcehet.figures.style import figure, save
+from forcehet.protocols.labels import LABELS
 
 
 def sediment_phi_table(data) -> dict:

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .style import figure, label_colours, save
+from forcehet.figures.style import figure, label_colours, save
 
 
 def pooled_pf(data, group: str, label: str):
     """P(f) of all realisations of one label (each normalised by its own <F>)."""
-    from ..analysis import pooled_force_distribution
+    from forcehet.analysis import pooled_force_distribution
 
     forces = [o["forces"] for o in data.observables(group, label) if len(o["forces"])]
     return pooled_force_distribution(forces) if forces else None
@@ -98,7 +98,7 @@ def fig5(data, out):
 def fig4(data, out, grid: int = 16):
     """Fig. 4: (p(x) - p_fcc) / p_fcc maps for C2 and C11, averaged over realisations, one
     colour scale for both panels."""
-    from ..analysis import fcc_pressure, stress_map
+    from forcehet.analysis import fcc_pressure, stress_map
 
     data.need("i", ["C2", "C11"])
     maps = {}

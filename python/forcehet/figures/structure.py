@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..labels import LABELS, WEAK_LABELS
-from .style import figure, label_colours, save
+from forcehet.figures.style import figure, label_colours, save
+from forcehet.protocols.labels import LABELS, WEAK_LABELS
 
 
 def pooled_pz(observables: list) -> tuple:
@@ -134,7 +134,7 @@ def fig3(data, out):
 
 def fig6(data, out):
     """Fig. 6, protocol (ii): delta z, P(z), P(theta) for C6 and C10/C12, P(f)."""
-    from .forces import pf_panel
+    from forcehet.figures.forces import pf_panel
 
     data.need("ii", ["C2", "C6", "C10", "C12"])
     fig, ax = figure(ncols=3, nrows=2)

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..labels import WEAK_LABELS
-from .style import figure, label_colours, save
+from forcehet.figures.style import figure, label_colours, save
+from forcehet.protocols.labels import WEAK_LABELS
 
 
 def density_of_states(omega, n_modes_total: int, edges) -> np.ndarray:
@@ -90,7 +90,7 @@ def relative_table(data, group="i") -> dict:
 def fig10(data, out):
     """Fig. 10: |Delta omega|, |Delta p|, |Delta epsilon| against delta z, with power laws of
     exponents 1 and 2 fitted over the weak regime C1..C7."""
-    from ..relative import power_law_fit
+    from forcehet.vibrations.relative import power_law_fit
 
     table = relative_table(data)
     if not any("d_omega" in t for t in table.values()):

@@ -13,10 +13,10 @@ extended XYZ       bitwise (17 digits)         bitwise      none (no bonds); z a
 =================  ==========================  ===========  ==================================
 """
 
-from .h5md import read_h5md, write_h5md
-from .lammps import read_lammps_data, write_lammps_data
-from .mdanalysis import from_universe, to_universe
-from .xyz import read_xyz, write_xyz
+from forcehet.interop.h5md import read_h5md, write_h5md
+from forcehet.interop.lammps import read_lammps_data, write_lammps_data
+from forcehet.interop.mdanalysis import from_universe, to_universe
+from forcehet.interop.xyz import read_xyz, write_xyz
 
 __all__ = [
     "from_universe",

@@ -18,9 +18,9 @@ import os
 import h5py
 import numpy as np
 
-from ..packing import Packing
-from ..store import contact_arrays
-from .mdanalysis import to_universe
+from forcehet.interop.mdanalysis import to_universe
+from forcehet.system.contact_network import contact_arrays
+from forcehet.system.packing import Packing
 
 _GROUP = "forcehet"
 

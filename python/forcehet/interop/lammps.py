@@ -22,9 +22,9 @@ import os
 
 import numpy as np
 
-from ..packing import Packing
-from ..store import contact_arrays
-from .mdanalysis import _types_by_radius
+from forcehet.interop.mdanalysis import _types_by_radius
+from forcehet.system.contact_network import contact_arrays
+from forcehet.system.packing import Packing
 
 _F = "%.17g"
 

@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..packing import Packing
-from ..store import contact_arrays
+from forcehet.system.contact_network import contact_arrays
+from forcehet.system.packing import Packing
 
 
 def _mda():

@@ -24,8 +24,8 @@ import shlex
 
 import numpy as np
 
-from ..packing import Packing
-from .mdanalysis import _types_by_radius
+from forcehet.interop.mdanalysis import _types_by_radius
+from forcehet.system.packing import Packing
 
 _F = "%.17g"
 

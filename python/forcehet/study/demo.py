@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .contacts import contacts
-from .lattice import fcc
-from .minimize import minimize
+from forcehet.relax.minimizers import minimize
+from forcehet.system.contact_network import contacts
+from forcehet.system.lattice import fcc
 
 
 def demo(cells: int = 6, fraction: float = 0.03, seed: int = 0, method: str = "fire") -> dict:

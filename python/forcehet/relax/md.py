@@ -22,11 +22,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _core
-from ._validate import integer, real_array, real_number
-from .minimize import DEFAULT_FTOL, DEFAULT_SKIN, MinimizeResult, make_result
-from .packing import Packing
-from .potential import check_potential
+from forcehet import _core
+from forcehet._validate import integer, real_array, real_number
+from forcehet.relax.result import DEFAULT_FTOL, MinimizeResult, make_result
+from forcehet.system.model import DEFAULT_SKIN, check_potential
+from forcehet.system.packing import Packing
 
 #: Viscous damping of the quench (1 / time). Weakly disordered packings relax fastest with
 #: strong damping, amorphous ones with weak damping (slow modes underdamped). Measured at

@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
-from . import _core
-from ._validate import integer
-from .packing import Packing
-from .potential import check_potential
+from forcehet import _core
+from forcehet._validate import integer
+from forcehet.system.model import check_potential
+from forcehet.system.packing import Packing
 
 #: 3D frictionless: a particle needs d + 1 = 4 contacts to be mechanically stable.
 MIN_CONTACTS = 4
@@ -85,3 +86,35 @@ def contacts(
     z = _core.coordination(c["i"], c["j"], p.n)
     rattlers = _core.rattlers(c["i"], c["j"], p.n, min_contacts)
     return Contacts(n=p.n, z=z, rattlers=rattlers, min_contacts=min_contacts, **c)
+
+
+def contact_arrays(contacts, n: int) -> dict | None:
+    """{"i", "j", "force"} (int64, int64, float64, + extra arrays) from a forcehet.Contacts, a
+    dict or a tuple (i, j, force), checked against N; None stays None (ValueError if bad)."""
+    if contacts is None:
+        return None
+    if isinstance(contacts, Mapping):
+        data = dict(contacts)
+    elif isinstance(contacts, tuple) and len(contacts) == 3:
+        data = dict(zip(("i", "j", "force"), contacts))
+    elif all(hasattr(contacts, a) for a in ("i", "j", "force")):
+        data = {"i": contacts.i, "j": contacts.j, "force": contacts.force}
+    else:
+        raise ValueError("contacts: expected a forcehet.Contacts, a dict or a tuple (i, j, force)")
+    missing = {"i", "j", "force"} - set(data)
+    if missing:
+        raise ValueError(f"contacts: missing {sorted(missing)} (need i, j and force)")
+    out = {name: np.asarray(value) for name, value in data.items()}
+    c = out["i"].shape
+    for name in ("i", "j"):
+        a = out[name]
+        if a.ndim != 1 or a.shape != c or (a.size and a.dtype.kind not in "iu"):
+            raise ValueError(f"contacts: {name} must be a (C,) integer array like i, got {a.shape}")
+        if a.size and (a.min() < 0 or a.max() >= n):
+            raise ValueError(f"contacts: {name} must lie in [0, N) with N = {n}")
+        out[name] = a.astype(np.int64)
+    for name, a in out.items():
+        if a.shape[:1] != c:
+            raise ValueError(f"contacts: {name} has {a.shape[:1]} rows, expected C = {c[0]}")
+    out["force"] = out["force"].astype(np.float64, copy=False)
+    return out

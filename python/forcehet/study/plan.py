@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .labels import LABELS
+from forcehet.protocols.labels import LABELS
 
 SCALES = ("tiny", "quick", "paper")
 

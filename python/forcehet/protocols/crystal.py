@@ -18,12 +18,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validate import integer, real_number
-from .contacts import contacts
-from .labels import LABELS, fraction_of
-from .lattice import fcc, random_packing
-from .minimize import DEFAULT_FTOL, MinimizeResult, minimize
-from .packing import Packing
+from forcehet._validate import integer, real_number
+from forcehet.protocols.labels import LABELS, fraction_of
+from forcehet.relax.minimizers import DEFAULT_FTOL, MinimizeResult, minimize
+from forcehet.system.contact_network import contacts
+from forcehet.system.lattice import fcc, random_packing
+from forcehet.system.packing import Packing
 
 #: A1 and A2 of the study: random initial positions minimised at these packing fractions.
 PHI_A1 = 0.742

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .figures import delta_z_table, peak_table, relative_table, weak_regime_slope
+from forcehet.figures import delta_z_table, peak_table, relative_table, weak_regime_slope
 
 
 def _clean(x):

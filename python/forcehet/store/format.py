@@ -6,14 +6,14 @@ is written inside one record and how it is read back.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import h5py
 import numpy as np
 
-from .packing import Packing
-from .store_tree import read_tree, write_tree
+from forcehet.store.tree import read_tree, write_tree
+from forcehet.system.contact_network import contact_arrays as checked_contact_arrays
+from forcehet.system.packing import Packing
 
 #: Version of the file layout (see forcehet.store); a store of another version is refused.
 FORMAT_VERSION = 1
@@ -63,35 +63,11 @@ def check_key(key) -> str:
 
 
 def contact_arrays(contacts, n: int) -> dict | None:
-    """{"i", "j", "force"} (int64, int64, float64, + extra arrays) from a forcehet.Contacts, a
-    dict or a tuple (i, j, force), checked against N; None stays None (StoreError if bad)."""
-    if contacts is None:
-        return None
-    if isinstance(contacts, Mapping):
-        data = dict(contacts)
-    elif isinstance(contacts, tuple) and len(contacts) == 3:
-        data = dict(zip(("i", "j", "force"), contacts))
-    elif all(hasattr(contacts, a) for a in ("i", "j", "force")):
-        data = {"i": contacts.i, "j": contacts.j, "force": contacts.force}
-    else:
-        raise StoreError("contacts: expected a forcehet.Contacts, a dict or a tuple (i, j, force)")
-    missing = {"i", "j", "force"} - set(data)
-    if missing:
-        raise StoreError(f"contacts: missing {sorted(missing)} (need i, j and force)")
-    out = {name: np.asarray(value) for name, value in data.items()}
-    c = out["i"].shape
-    for name in ("i", "j"):
-        a = out[name]
-        if a.ndim != 1 or a.shape != c or (a.size and a.dtype.kind not in "iu"):
-            raise StoreError(f"contacts: {name} must be a (C,) integer array like i, got {a.shape}")
-        if a.size and (a.min() < 0 or a.max() >= n):
-            raise StoreError(f"contacts: {name} must lie in [0, N) with N = {n}")
-        out[name] = a.astype(np.int64)
-    for name, a in out.items():
-        if a.shape[:1] != c:
-            raise StoreError(f"contacts: {name} has {a.shape[:1]} rows, expected C = {c[0]}")
-    out["force"] = out["force"].astype(np.float64, copy=False)
-    return out
+    """system.contact_arrays, with a StoreError for bad input."""
+    try:
+        return checked_contact_arrays(contacts, n)
+    except ValueError as e:
+        raise StoreError(str(e)) from None
 
 
 def write_record(rec, packing, cdict, observables, relaxation, meta) -> None:

@@ -46,9 +46,8 @@ from collections.abc import Mapping
 import h5py
 import numpy as np
 
-from . import provenance
-from .packing import Packing
-from .store_format import (
+from forcehet.store import provenance
+from forcehet.store.format import (
     FORMAT_VERSION,
     HDF5_SIGNATURE,
     RECORD,
@@ -61,8 +60,9 @@ from .store_format import (
     walk_records,
     write_record,
 )
-from .store_journal import JournaledFile, LockTimeout, journal_path, lock, recover, unlock
-from .store_tree import TreeError, read_tree
+from forcehet.store.journal import JournaledFile, LockTimeout, journal_path, lock, recover, unlock
+from forcehet.store.tree import TreeError, read_tree
+from forcehet.system.packing import Packing
 
 __all__ = ["FORMAT_VERSION", "Store", "StoreError", "StoreRecord", "check_key", "contact_arrays"]
 

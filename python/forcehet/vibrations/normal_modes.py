@@ -34,10 +34,10 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 
-from . import _core
-from ._validate import choice, integer, real_number
-from .packing import Packing
-from .potential import check_potential
+from forcehet import _core
+from forcehet._validate import choice, integer, real_number
+from forcehet.system.model import check_potential
+from forcehet.system.packing import Packing
 
 SOLVERS = ("auto", "sparse", "dense")
 FACTORIZATIONS = ("auto", "ldlt", "cholmod")

@@ -11,20 +11,20 @@ import time
 
 import numpy as np
 
-from .contacts import contacts as find_contacts
-from .labels import LABELS
-from .plan import Job
+from forcehet.protocols.labels import LABELS
+from forcehet.study.plan import Job
+from forcehet.system.contact_network import contacts as find_contacts
 
 
 def _measure(packing, params: dict, skip_modes: bool = False) -> tuple:
     """Contacts and observables of one configuration (and its low modes when asked)."""
-    from .analysis import observe
+    from forcehet.analysis import observe
 
     c = find_contacts(packing)
     obs = observe(packing, c)
     k = int(params.get("modes_k", 0))
     if k > 0 and not skip_modes:
-        from .modes import modes
+        from forcehet.vibrations.normal_modes import modes
 
         m = modes(packing, k=min(k, 3 * (packing.n - c.n_rattlers) - 4))
         obs["omega"] = np.asarray(m.frequencies)
@@ -41,9 +41,9 @@ def _make(job: Job):
     """The configuration of a job and its relaxation summary."""
     kind, kw = job.kind, _protocol_kwargs(job.params)
     if kind == "fcc":
-        from .forces import energy, pressure
-        from .lattice import fcc
-        from .relative import fcc_frequencies
+        from forcehet.system.evaluation import energy, pressure
+        from forcehet.system.lattice import fcc
+        from forcehet.vibrations.relative import fcc_frequencies
 
         p = fcc(kw["cells"])
         # The crystal's spectrum is known exactly: Lanczos may miss copies of its highly
@@ -52,12 +52,12 @@ def _make(job: Job):
         extra = {"omega": omega, "omega_min": float(omega[0])}
         return p, {"energy": energy(p), "pressure": pressure(p), "converged": True}, extra
     if kind in ("vacancies", "bidisperse", "amorphous"):
-        from . import protocols
+        from forcehet.protocols import crystal as protocols
 
         r = getattr(protocols, kind)(**kw)
         return r.packing, r.minimization.summary(), {"jammed": bool(r.jammed), **r.params}
     if kind in ("sediment", "sediment_amorphous"):
-        from . import sediment
+        from forcehet.protocols import sedimentation as sediment
 
         if kind == "sediment":
             label = kw.pop("label", None)
@@ -83,7 +83,7 @@ def _make(job: Job):
         }
         return r.packing, r.minimization.summary(), extra
     if kind in ("glass", "melted_crystal"):
-        from . import glass
+        from forcehet.protocols import heat_quench as glass
 
         r = getattr(glass, kind)(**kw)
         extra = {

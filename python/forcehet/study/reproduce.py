@@ -10,10 +10,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
-from .plan import jobs as plan_jobs
-from .plan import scale as get_scale
-from .sweep import run_jobs
+from forcehet import __version__
+from forcehet.study.plan import jobs as plan_jobs
+from forcehet.study.plan import scale as get_scale
+from forcehet.study.sweep import run_jobs
 
 log = logging.getLogger(__name__)
 
@@ -54,7 +54,7 @@ def compute(
     only=None,
 ) -> int:
     """Run the jobs of the scale that the store does not hold yet; returns how many ran."""
-    from .store import Store
+    from forcehet.store.results import Store
 
     todo = plan_jobs(get_scale(scale_name))
     if only:
@@ -85,9 +85,9 @@ def compute(
 
 def draw(store_path: Path, out: Path, header: dict) -> dict:
     """All figures and the summary from the store alone."""
-    from . import summary
-    from .figures import draw_all
-    from .store import Store
+    from forcehet.figures import draw_all
+    from forcehet.store.results import Store
+    from forcehet.study import summary
 
     with Store(store_path, mode="r") as store:
         drawn = draw_all(store, out / "figures")

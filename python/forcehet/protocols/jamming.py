@@ -25,12 +25,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _core
-from ._validate import choice, integer, real_number
-from .lattice import random_packing
-from .minimize import _params, make_result, stop_criteria
-from .packing import Packing
-from .potential import check_potential
+from forcehet import _core
+from forcehet._validate import choice, integer, real_number
+from forcehet.relax.result import core_params, make_result, stop_criteria
+from forcehet.system.lattice import random_packing
+from forcehet.system.model import check_potential
+from forcehet.system.packing import Packing
 
 #: Energy per particle (k d0^2) below which a minimised packing counts as unjammed: overlaps
 #: of ~1e-10 d0, i.e. a pressure ~1e-10, far below any target this module aims at.
@@ -74,9 +74,9 @@ class _Relaxer:
     def __init__(self, method, potential, k, skin, bisect_max_steps, max_steps, options):
         self.method, self.potential, self.k, self.skin = method, potential, k, skin
         self.bisect_max_steps, self.max_steps = bisect_max_steps, max_steps
-        self.fire = _params(_core.FireParams, options.get("fire"), "fire")
-        self.cg = _params(_core.CgParams, options.get("cg"), "cg")
-        self.lbfgs = _params(_core.LbfgsParams, options.get("lbfgs"), "lbfgs")
+        self.fire = core_params(_core.FireParams, options.get("fire"), "fire")
+        self.cg = core_params(_core.CgParams, options.get("cg"), "cg")
+        self.lbfgs = core_params(_core.LbfgsParams, options.get("lbfgs"), "lbfgs")
         self.history = []
 
     def raw(self, p: Packing, ftol: float, floor: bool):

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validate import integer, real_number
-from .packing import Packing
+from forcehet._validate import integer, real_number
+from forcehet.system.packing import Packing
 
 #: Close-packed fcc packing fraction sqrt(2) pi / 6 (touching spheres).
 PHI_FCC = np.sqrt(2.0) * np.pi / 6.0

@@ -11,7 +11,7 @@ import multiprocessing as mp
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-from .jobs import run_job
+from forcehet.study.jobs import run_job
 
 log = logging.getLogger(__name__)
 

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validate import real_array, real_number
+from forcehet._validate import real_array, real_number
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:

@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _core
-from .packing import Packing
-from .potential import check_potential
+from forcehet import _core
+from forcehet.system.model import check_potential
+from forcehet.system.packing import Packing
 
 
 def evaluate(p: Packing, potential: str = "harmonic", k: float = 1.0) -> dict:

@@ -17,14 +17,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _core
-from ._validate import integer, real_number
-from .contacts import Contacts, contacts
-from .dynamics import quench
-from .lattice import PHI_FCC, _cells3, fcc
-from .minimize import DEFAULT_SKIN, MinimizeResult, minimize
-from .packing import Packing
-from .potential import check_potential
+from forcehet import _core
+from forcehet._validate import integer, real_number
+from forcehet.relax.md import quench
+from forcehet.relax.minimizers import DEFAULT_SKIN, MinimizeResult, minimize
+from forcehet.system.contact_network import Contacts, contacts
+from forcehet.system.lattice import PHI_FCC, _cells3, fcc
+from forcehet.system.model import check_potential
+from forcehet.system.packing import Packing
 
 #: m g d0 / k of protocol (iii) (see the module docstring).
 DEFAULT_GRAVITY = 1e-4

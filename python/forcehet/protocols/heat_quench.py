@@ -18,12 +18,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validate import integer, real_number
-from .dynamics import default_dt, maxwell_boltzmann, quench, run_md
-from .lattice import _cells3, fcc, random_packing
-from .minimize import DEFAULT_FTOL, MinimizeResult
-from .packing import Packing
-from .potential import check_potential
+from forcehet._validate import integer, real_number
+from forcehet.relax.md import default_dt, maxwell_boltzmann, quench, run_md
+from forcehet.relax.minimizers import DEFAULT_FTOL, MinimizeResult
+from forcehet.system.lattice import _cells3, fcc, random_packing
+from forcehet.system.model import check_potential
+from forcehet.system.packing import Packing
 
 #: Liquid temperature of the glass (k d0^2): about 4x the superheating limit of fcc.
 GLASS_TEMPERATURE = 0.05

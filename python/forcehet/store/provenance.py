@@ -15,7 +15,7 @@ import sys
 
 def version() -> str:
     """The forcehet version (from the compiled core, which is what computed the numbers)."""
-    from ._core import __version__
+    from forcehet._core import __version__
 
     return str(__version__)
 

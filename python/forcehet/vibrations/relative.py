@@ -24,8 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import integer, real_array, real_number
-from .lattice import PHI_FCC
+from forcehet._validate import integer, real_array, real_number
+from forcehet.system.lattice import PHI_FCC
 
 #: The 12 nearest-neighbour directions of fcc, in units of a / sqrt(2).
 _NEIGHBOURS = np.array(
@@ -217,9 +217,9 @@ def relative_quantities(
         dict with delta_z (12 - z over non-rattlers), rattler_fraction, omega_min, pressure,
         epsilon (E / N over all N particles), and d_omega, d_p, d_epsilon relative to fcc.
     """
-    from .contacts import contacts
-    from .forces import energy, pressure
-    from .modes import modes
+    from forcehet.system.contact_network import contacts
+    from forcehet.system.evaluation import energy, pressure
+    from forcehet.vibrations.normal_modes import modes
 
     c = contacts(p, potential=potential, k=k)
     m = modes(

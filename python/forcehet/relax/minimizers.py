@@ -1,0 +1,115 @@
+"""Energy minimisation: FIRE 2.0, Polak-Ribiere conjugate gradient and L-BFGS, each one call into
+the core that runs to convergence with the GIL released.
+
+Stopping rule: max_i |F_i| <= ftol <F>, with <F> the mean contact force of the current
+configuration (scale free), or max_i |F_i| <= force_tol when an absolute force_tol > 0 is
+given. ``DEFAULT_FTOL`` is justified in docs/tradeoffs.md.
+"""
+
+from __future__ import annotations
+
+import time
+
+from forcehet import _core
+from forcehet._validate import choice, real_number
+from forcehet.relax.md import quench
+from forcehet.relax.result import (
+    DEFAULT_FTOL,
+    MinimizeResult,
+    core_params,
+    make_result,
+    stop_criteria,
+)
+from forcehet.system.model import DEFAULT_SKIN, check_potential
+from forcehet.system.packing import Packing
+
+METHODS = ("fire", "cg", "lbfgs", "md")
+
+
+def minimize(
+    p: Packing,
+    method: str = "fire",
+    ftol: float = DEFAULT_FTOL,
+    max_steps: int = 1_000_000,
+    *,
+    force_tol: float = 0.0,
+    skin: float = DEFAULT_SKIN,
+    potential: str = "harmonic",
+    k: float = 1.0,
+    fire=None,
+    cg=None,
+    lbfgs=None,
+    progress=None,
+    progress_every: int = 1000,
+    **md_options,
+) -> MinimizeResult:
+    """Minimise the energy of p at fixed box.
+
+    Args:
+        p: the packing to relax (not modified).
+        method: "fire" (FIRE 2.0), "cg" (Polak-Ribiere conjugate gradient), "lbfgs"
+            (limited-memory BFGS, cpp/include/forcehet/lbfgs.hpp) or "md"
+            (quenched, damped molecular dynamics; see forcehet.dynamics.quench).
+        ftol: relative force tolerance in (0, 1): stop at max_i |F_i| <= ftol <F>.
+        max_steps: iteration limit >= 1; reaching it warns ConvergenceWarning.
+        force_tol: absolute tolerance (k d0); when > 0 it replaces the relative test.
+        skin: neighbour-list skin >= 0 (d0).
+        potential, k: pair potential name and stiffness.
+        fire, cg, lbfgs: parameter overrides (dict or _core.FireParams / _core.CgParams /
+            _core.LbfgsParams).
+        progress: optional callable(dict) called every progress_every steps; return False
+            to stop (the result then says "interrupted").
+
+    Returns:
+        MinimizeResult.
+    """
+    method = choice(method, "method", METHODS)
+    potential, k = check_potential(potential, k)
+    if method == "md":
+        return quench(
+            p,
+            ftol=ftol,
+            max_steps=max_steps,
+            force_tol=force_tol,
+            skin=skin,
+            potential=potential,
+            k=k,
+            progress=progress,
+            progress_every=progress_every,
+            **md_options,
+        )
+    if md_options:
+        raise ValueError(f"unknown options for method {method!r}: {sorted(md_options)}")
+    stop = stop_criteria(ftol, force_tol, max_steps, progress_every)
+    skin = real_number(skin, "skin", low=0.0)
+    fp = core_params(_core.FireParams, fire, "fire")
+    cp = core_params(_core.CgParams, cg, "cg")
+    lp = core_params(_core.LbfgsParams, lbfgs, "lbfgs")
+    t0 = time.perf_counter()
+    raw = _core.minimize(
+        p.positions,
+        p.radii,
+        p.box,
+        p.periodic,
+        method,
+        potential,
+        k,
+        stop,
+        skin,
+        fp,
+        cp,
+        progress,
+        lp,
+    )
+    extra = {"python_wall_time": time.perf_counter() - t0}
+    return make_result(
+        p,
+        raw,
+        method=method,
+        potential=potential,
+        k=k,
+        ftol=stop.ftol,
+        force_tol=stop.force_tol,
+        max_steps=stop.max_steps,
+        extra=extra,
+    )
