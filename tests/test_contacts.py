@@ -152,7 +152,7 @@ def test_diluted_crystal_against_reference(seed):
 def test_contact_arrays(pot):
     rng = np.random.default_rng(4)
     p = forcehet.random_packing(150, 0.7, seed=4, radii=rng.uniform(0.4, 0.6, 150))
-    c = forcehet.contacts(p, pot, k=1.5)
+    c = forcehet.contacts(p, forcehet.Model(pot, k=1.5))
     i, j, h, d = numpy_contacts(p)
     assert c.size == i.size > 0
     order_core = np.lexsort((np.maximum(c.i, c.j), np.minimum(c.i, c.j)))
@@ -171,7 +171,7 @@ def test_contact_arrays(pot):
     f = np.zeros((p.n, 3))
     np.add.at(f, c.j, fvec)
     np.add.at(f, c.i, -fvec)
-    np.testing.assert_allclose(f, forcehet.forces(p, pot, k=1.5), atol=1e-12)
+    np.testing.assert_allclose(f, forcehet.forces(p, forcehet.Model(pot, k=1.5)), atol=1e-12)
 
 
 def test_self_image_contact_counts_twice():

@@ -42,9 +42,9 @@ def total_energy_drift(p, dt, time, temperature=1e-6):
 def test_time_step_choice():
     # harmonic V'' = 2k: dt_limit = 2 / sqrt(2 * 2k * 12), default 0.1 / sqrt(k)
     assert stability_limit() == pytest.approx(2.0 / np.sqrt(48.0), rel=1e-14)
-    assert stability_limit(k=4.0) == pytest.approx(1.0 / np.sqrt(48.0), rel=1e-14)
+    assert stability_limit(fh.Model(k=4.0)) == pytest.approx(2.0 / np.sqrt(48.0), rel=1e-14)
     assert default_dt() == pytest.approx(0.1, rel=1e-14)
-    assert default_dt(k=4.0) == pytest.approx(0.05, rel=1e-14)
+    assert default_dt(fh.Model(k=4.0)) == pytest.approx(0.1, rel=1e-14)
 
 
 def test_nve_energy_drift_and_dt_squared():
@@ -70,12 +70,19 @@ def test_nve_conserves_momentum():
 def test_single_particle_on_base_overlap():
     g = 1e-3
     p = fh.Packing([[1.0, 1.0, 0.7]], [0.5], [3.0, 3.0, 3.0], (True, True, False))
-    r = quench(p, force_tol=1e-14, ke_tol=1e-30, damping=1.0, gravity=g, base_z=0.0)
+    r = quench(p, model=fh.Model(gravity=g, base_z=0.0), force_tol=1e-14, ke_tol=1e-30, damping=1.0)
     assert r.converged and r.stopped_by == "static"
     overlap = 0.5 - r.packing.positions[0, 2]
     assert overlap == pytest.approx(g / 2.0, rel=1e-9)  # m g / (2 k), V = k delta^2
-    # twice as stiff: half the overlap
-    r2 = quench(p, force_tol=1e-14, ke_tol=1e-30, damping=1.0, gravity=g, base_z=0.0, k=2.0)
+    # twice as stiff under the same weight m g (the model's gravity is m g d0 / k, so g / 2):
+    # half the overlap
+    r2 = quench(
+        p,
+        model=fh.Model(k=2.0, gravity=g / 2.0, base_z=0.0),
+        force_tol=1e-14,
+        ke_tol=1e-30,
+        damping=1.0,
+    )
     assert 0.5 - r2.packing.positions[0, 2] == pytest.approx(g / 4.0, rel=1e-9)
 
 
@@ -155,11 +162,11 @@ def test_bad_input_names_the_parameter():
         run_md(p, 10, dt=1.01 * stability_limit())
     open_z = fh.Packing(p.positions, p.radii, p.box, (True, True, False))
     with pytest.raises(ValueError, match="gravity"):
-        run_md(open_z, 10, gravity=1e-4)
+        run_md(open_z, 10, model=fh.Model(gravity=1e-4))
     with pytest.raises(ValueError, match="gravity"):
-        run_md(open_z, 10, gravity=-1e-4, base_z=0.0)
+        run_md(open_z, 10, model=fh.Model(gravity=-1e-4, base_z=0.0))
     with pytest.raises(ValueError, match="periodic"):
-        run_md(p, 10, gravity=1e-4, base_z=0.0)  # z periodic
+        run_md(p, 10, model=fh.Model(gravity=1e-4, base_z=0.0))  # z periodic
     with pytest.raises(ValueError, match="temperature"):
         run_md(p, 10, temperature=1e-3)  # no friction
     with pytest.raises(ValueError, match="damping"):

@@ -135,10 +135,10 @@ def _check_zero_modes(q: fh.Packing, inertia: bool = True, tol: float = 1e-10) -
         assert np.linalg.norm(H @ t) <= 2.0 * np.sqrt(3.0) * width * EPS * norm
     if dim <= DENSE_MAX_ROWS:
         low = _dense_zero_modes(H)
-        m = fh.modes(q, k=1, solver="dense")
+        m = fh.modes(q, n_modes=1, solver="dense")
         assert m.eigenvalues[0] == pytest.approx(low, rel=1e-9)
     else:
-        m = fh.modes(q, k=1, solver="sparse", tol=tol)
+        m = fh.modes(q, n_modes=1, solver="sparse", tol=tol)
         low = float(m.eigenvalues[0])
         assert m.residual[0] <= 1e-3 * low  # an eigenvalue of H within 0.1% of `low`
         if inertia:

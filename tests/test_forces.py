@@ -107,7 +107,7 @@ def case(name) -> Packing:
 def test_against_numpy_reference(name, pot):
     p = case(name)
     e, f, w, c = reference(p, pot, k=1.7)
-    got = forcehet.evaluate(p, pot, k=1.7)
+    got = forcehet.evaluate(p, forcehet.Model(pot, k=1.7))
     assert c > 0
     assert got["contacts"] == c
     np.testing.assert_allclose(got["energy"], e, rtol=1e-12)
@@ -122,7 +122,7 @@ def test_against_numpy_reference(name, pot):
 def test_forces_are_minus_gradient(name, pot):
     """Central differences of the core's energy, step h = 1e-6 d0."""
     p = case(name)
-    f = forcehet.forces(p, pot)
+    f = forcehet.forces(p, forcehet.Model(pot))
     h = 1e-6
     fd = np.zeros_like(f)
     x = p.positions.copy()
@@ -132,8 +132,8 @@ def test_forces_are_minus_gradient(name, pot):
             xp[a, c] += h
             xm[a, c] -= h
             fd[a, c] = -(
-                forcehet.energy(p.with_positions(xp), pot)
-                - forcehet.energy(p.with_positions(xm), pot)
+                forcehet.energy(p.with_positions(xp), forcehet.Model(pot))
+                - forcehet.energy(p.with_positions(xm), forcehet.Model(pot))
             ) / (2 * h)
     scale = np.abs(f).max()
     assert scale > 1e-3
@@ -151,12 +151,13 @@ def strained(p: Packing, axis: int, eps: float) -> Packing:
 @pytest.mark.parametrize("name", ["periodic", "anisotropic", "small", "tiny"])
 def test_stress_is_strain_derivative(name, pot):
     p = case(name)
-    sigma = forcehet.stress(p, pot)
+    sigma = forcehet.stress(p, forcehet.Model(pot))
     vol = p.volume
     h = 1e-6
     # Diagonal: the core's own energy of stretched boxes.
     for a in range(3):
-        de = forcehet.energy(strained(p, a, h), pot) - forcehet.energy(strained(p, a, -h), pot)
+        model = forcehet.Model(pot)
+        de = forcehet.energy(strained(p, a, h), model) - forcehet.energy(strained(p, a, -h), model)
         np.testing.assert_allclose(
             sigma[a, a], -de / (2 * h) / vol, rtol=1e-6, atol=1e-9 * np.abs(sigma).max()
         )
@@ -170,7 +171,9 @@ def test_stress_is_strain_derivative(name, pot):
                 sigma[a, b], -de / (2 * h) / vol, rtol=1e-6, atol=1e-8 * np.abs(sigma).max()
             )
     assert np.abs(sigma - np.diag(np.diag(sigma))).max() > 1e-4 * np.abs(sigma).max()
-    np.testing.assert_allclose(forcehet.pressure(p, pot), np.trace(sigma) / 3, rtol=1e-14)
+    np.testing.assert_allclose(
+        forcehet.pressure(p, forcehet.Model(pot)), np.trace(sigma) / 3, rtol=1e-14
+    )
 
 
 def test_pressure_of_uniform_compression():
@@ -193,13 +196,13 @@ def test_two_spheres_by_hand():
         np.array([0.45, 0.45]),
         np.array([3.0, 2.0, 2.0]),
     )
-    ev = forcehet.evaluate(p, k=2.0)
+    ev = forcehet.evaluate(p, forcehet.Model(k=2.0))
     assert ev["contacts"] == 1
     np.testing.assert_allclose(ev["energy"], 2.0 * 0.1**2, rtol=1e-12)
     # Particle 1 sits at -0.75 + 3: its image is to the left of particle 0, so 0 is pushed +x.
     np.testing.assert_allclose(ev["forces"][0], [2 * 2.0 * 0.1, 0, 0], atol=1e-12)
     np.testing.assert_allclose(ev["forces"][1], [-2 * 2.0 * 0.1, 0, 0], atol=1e-12)
     np.testing.assert_allclose(ev["virial"][0, 0], 0.4 * 0.8, rtol=1e-12)
-    ev_h = forcehet.evaluate(p, "hertzian", k=2.0)
+    ev_h = forcehet.evaluate(p, forcehet.Model("hertzian", k=2.0))
     np.testing.assert_allclose(ev_h["energy"], 2.0 * 0.1**2.5, rtol=1e-12)
     np.testing.assert_allclose(ev_h["forces"][0, 0], 2.5 * 2.0 * 0.1**1.5, rtol=1e-12)

@@ -28,8 +28,8 @@ def _fd_hessian(p, potential="harmonic", h=1e-6):
         xp, xm = x0.copy(), x0.copy()
         xp[c] += h
         xm[c] -= h
-        fp = fh.forces(p.with_positions(xp.reshape(-1, 3)), potential=potential).ravel()
-        fm = fh.forces(p.with_positions(xm.reshape(-1, 3)), potential=potential).ravel()
+        fp = fh.forces(p.with_positions(xp.reshape(-1, 3)), fh.Model(potential)).ravel()
+        fm = fh.forces(p.with_positions(xm.reshape(-1, 3)), fh.Model(potential)).ravel()
         H[:, c] = -(fp - fm) / (2.0 * h)
     return H
 
@@ -40,7 +40,7 @@ def test_random_polydisperse_packing_matches_finite_differences(potential):
     rng = np.random.default_rng(11)
     radii = rng.uniform(0.4, 0.6, 40)
     p = fh.random_packing(40, 0.55, seed=11, radii=radii)
-    H = hessian(p, potential=potential, remove_rattlers=False)
+    H = hessian(p, fh.Model(potential), remove_rattlers=False)
     assert isinstance(H, sp.csr_matrix) and H.shape == (120, 120)
     ref = _fd_hessian(p, potential)
     scale = np.abs(ref).max()
@@ -92,10 +92,10 @@ def test_no_contacts_and_bad_input_raise_value_error():
     with pytest.raises(ValueError, match="no contacts"):
         hessian(dilute)
     p = fh.fcc(1)
-    with pytest.raises(ValueError, match="potential"):
-        hessian(p, potential="lennard-jones")
-    with pytest.raises(ValueError, match="k"):
-        hessian(p, k=0.0)
+    with pytest.raises(TypeError, match="model"):
+        hessian(p, "lennard-jones")
+    with pytest.raises(ValueError, match="external terms"):
+        hessian(p, fh.Model(gravity=1.0, base_z=0.0))
 
 
 def test_every_particle_rattling_is_an_error():

@@ -51,14 +51,14 @@ def test_fcc_dense_spectrum_is_the_nearest_neighbour_dispersion(cells):
     assert branches.size == 12 * cells**3
     # The analytic spectrum has exactly 3 zeros (q = 0): the translations.
     assert np.all(np.abs(branches[:3]) < 1e-12) and branches[3] > 1e-2
-    m = modes(fh.fcc(cells), k=None)
+    m = modes(fh.fcc(cells), n_modes=None)
     assert m.solver == "dense" and m.n_zero_modes_excluded == 3
     np.testing.assert_allclose(m.eigenvalues, branches[3:], rtol=1e-10, atol=1e-12)
 
 
 def test_fcc_frequencies_equal_the_dense_spectrum():
     w = relative.fcc_frequencies(PHI, cells=3)
-    m = modes(fh.fcc(3), k=None)
+    m = modes(fh.fcc(3), n_modes=None)
     np.testing.assert_allclose(w, m.frequencies, rtol=1e-10)
     assert relative.fcc_frequencies(PHI, cells=16).size == 3 * 16384 - 3
 
@@ -66,7 +66,7 @@ def test_fcc_frequencies_equal_the_dense_spectrum():
 def test_fcc_lowest_modes_at_the_smallest_wave_vectors():
     # 4 cells: the lowest branch at the box's smallest wave vectors, and the tension term
     # lowers it (V'/a < 0): without it the frequencies would be higher.
-    m = modes(fh.fcc(4), k=12, solver="dense")
+    m = modes(fh.fcc(4), n_modes=12, solver="dense")
     ref = relative.fcc_reference(PHI, cells=4)
     assert m.lowest_frequency == pytest.approx(ref.omega_min, rel=1e-10)
     assert np.linalg.norm(ref.q_min) == pytest.approx(
@@ -103,7 +103,7 @@ def test_exactly_three_zero_modes_without_rattlers():
     bound = abs(H).sum(axis=1).max()
     assert np.count_nonzero(np.abs(lam) < 1e-10 * bound) == 3
     assert lam[3] > 1e-4 * bound  # the first vibration is far from zero
-    m = modes(p, k=10)
+    m = modes(p, n_modes=10)
     assert m.n_zero_modes_excluded == 3
     np.testing.assert_array_equal(m.kept, kept)
     np.testing.assert_allclose(m.eigenvalues, lam[3:13], rtol=1e-9)
@@ -113,12 +113,12 @@ def test_rattlers_kept_give_documented_extra_zero_modes():
     p = _jammed()
     c = fh.contacts(p)
     assert c.n_rattlers > 0 and np.all(c.z[c.rattlers] == 0)  # free rattlers here
-    m = modes(p, k=60, remove_rattlers=False, solver="dense")
+    m = modes(p, n_modes=60, remove_rattlers=False, solver="dense")
     assert m.n_rows == 3 * p.n
     assert m.n_zero_modes_excluded == 3 + 3 * c.n_rattlers
     # The rattler zero modes take places among the k lowest: fewer frequencies come back.
     assert len(m) == 60 - 3 * c.n_rattlers
-    ref = modes(p, k=60)
+    ref = modes(p, n_modes=60)
     np.testing.assert_allclose(m.eigenvalues, ref.eigenvalues[: len(m)], rtol=1e-9)
 
 
@@ -129,9 +129,14 @@ def test_sparse_equals_dense_and_residuals_are_small(factorization, ordering):
         pytest.skip("built without CHOLMOD")
     p = _jammed(seed=3)
     H = hessian(p)
-    dense = modes(p, k=12, eigenvectors=True, solver="dense")
+    dense = modes(p, n_modes=12, eigenvectors=True, solver="dense")
     sparse = modes(
-        p, k=12, eigenvectors=True, solver="sparse", factorization=factorization, ordering=ordering
+        p,
+        n_modes=12,
+        eigenvectors=True,
+        solver="sparse",
+        factorization=factorization,
+        ordering=ordering,
     )
     assert sparse.factorization == f"{factorization}-{ordering}"
     np.testing.assert_allclose(sparse.eigenvalues, dense.eigenvalues, rtol=1e-9)
@@ -153,12 +158,12 @@ def test_sparse_equals_dense_and_residuals_are_small(factorization, ordering):
 
 def test_density_of_states_normalisation():
     p = _jammed(seed=3)
-    m = modes(p, k=None)
+    m = modes(p, n_modes=None)
     assert len(m) == m.n_rows - 3
     centres, D = m.density_of_states(bins=40)
     width = centres[1] - centres[0]
     assert np.sum(D) * width == pytest.approx((m.n_rows - 3) / m.n_rows, rel=1e-12)
-    low = modes(p, k=30)
+    low = modes(p, n_modes=30)
     c2, D2 = low.density_of_states(bins=np.linspace(0.0, low.frequencies[-1] + 1e-9, 11))
     assert np.sum(D2) * (c2[1] - c2[0]) == pytest.approx(30 / m.n_rows, rel=1e-12)
     counts, _ = np.histogram(m.frequencies, bins=np.linspace(0.0, low.frequencies[-1] + 1e-9, 11))
@@ -168,27 +173,27 @@ def test_density_of_states_normalisation():
 def test_bad_input_raises_value_error():
     p = fh.fcc(2)
     for k in (0, -1, 3 * p.n, 3 * p.n + 5):
-        with pytest.raises(ValueError, match="k"):
-            modes(p, k=k)
-    with pytest.raises(ValueError, match="k must be at most"):
-        modes(p, k=3 * p.n - 2)  # allowed by N, but only 3N - 3 modes are not translations
+        with pytest.raises(ValueError, match="n_modes"):
+            modes(p, n_modes=k)
+    with pytest.raises(ValueError, match="n_modes must be at most"):
+        modes(p, n_modes=3 * p.n - 2)  # allowed by N, but only 3N - 3 modes are not translations
     with pytest.raises(ValueError, match="no contacts"):
-        modes(fh.fcc(2, phi=0.5), k=3)
+        modes(fh.fcc(2, phi=0.5), n_modes=3)
     with pytest.raises(ValueError, match="solver"):
-        modes(p, k=3, solver="lapack")
+        modes(p, n_modes=3, solver="lapack")
     with pytest.raises(ValueError, match="sigma"):
-        modes(p, k=3, solver="sparse", sigma=0.5)
+        modes(p, n_modes=3, solver="sparse", sigma=0.5)
     with pytest.raises(ValueError, match="sparse"):
-        modes(p, k=None, solver="sparse")
+        modes(p, n_modes=None, solver="sparse")
 
 
 def test_unstable_packing_is_refused():
     # Random positions, not minimised: the Hessian has negative eigenvalues.
     p = fh.random_packing(60, 0.6, seed=2)
     with pytest.raises(RuntimeError, match="energy minimum"):
-        modes(p, k=5, solver="dense")
+        modes(p, n_modes=5, solver="dense")
     with pytest.raises(RuntimeError, match="energy minimum"):
-        modes(p, k=5, solver="sparse", factorization="ldlt", ordering="amd")
+        modes(p, n_modes=5, solver="sparse", factorization="ldlt", ordering="amd")
 
 
 def test_power_law_fit_and_relative_values():
@@ -212,7 +217,7 @@ def test_power_law_fit_and_relative_values():
 @pytest.mark.slow
 def test_fcc_16_cells_sparse_lowest_mode_is_the_reference():
     p = fh.fcc(16)
-    m = modes(p, k=4, solver="sparse")
+    m = modes(p, n_modes=4, solver="sparse")
     assert m.lowest_frequency == pytest.approx(relative.fcc_reference(PHI).omega_min, rel=1e-8)
 
 

@@ -156,7 +156,7 @@ def test_verlet_list_after_skin_crossing_moves():
     )
     for steps in (7, 60, 400):
         with pytest.warns(forcehet.ConvergenceWarning):
-            res = forcehet.minimize(p0, "fire", max_steps=steps, skin=0.02)
+            res = forcehet.minimize(p0, "fire", max_steps=steps, model=forcehet.Model(skin=0.02))
         moved = np.linalg.norm(res.packing.positions - p0.positions, axis=1).max()
         assert moved > 0.01  # beyond half the skin: the list had to be rebuilt
         assert res.list_builds >= 2
@@ -170,5 +170,5 @@ def test_verlet_list_after_skin_crossing_moves():
     rng = np.random.default_rng(5)
     jumped = p0.with_positions(p0.positions + rng.normal(0, 2.0, p0.positions.shape))
     with pytest.warns(forcehet.ConvergenceWarning):
-        res = forcehet.minimize(jumped, "cg", max_steps=5, skin=0.01)
+        res = forcehet.minimize(jumped, "cg", max_steps=5, model=forcehet.Model(skin=0.01))
     np.testing.assert_allclose(res.energy, forcehet.energy(res.packing), rtol=1e-12)

@@ -8,11 +8,13 @@ import pytest
 
 import forcehet as fh
 from forcehet.protocols.sedimentation import (
+    in_window,
     normal_stress_profile,
     phi_profile,
     sediment,
     sediment_amorphous,
     volume_between,
+    window_statistics,
 )
 
 G = 1e-3  # stronger than the default, so the small column test is quick and loaded
@@ -25,7 +27,7 @@ def column():
 
 def test_column_is_static_and_base_carries_the_weight(column):
     r = column
-    assert r.protocol == "iii" and r.jammed and r.minimization.stopped_by == "static"
+    assert r.protocol == "sediment" and r.jammed and r.minimization.stopped_by == "static"
     assert r.packing.periodic == (True, True, False)
     assert r.base_z == 0.0
     assert r.base_force == pytest.approx(r.packing.n * G, rel=1e-6)
@@ -62,12 +64,12 @@ def test_phi_profile_integrates_to_the_particle_volume(column):
 def test_window_phi_of_the_crystal_column():
     r = sediment((3, 3, 10), 0.0, gravity=G, seed=0, window=(2.0, 2.0))
     # fcc at phi_fcc, compressed by gravity by overlaps < 1e-2: phi a little above phi_fcc
-    assert fh.PHI_FCC < r.phi < fh.PHI_FCC * 1.01
+    assert fh.PHI_FCC < r.phi_bulk < fh.PHI_FCC * 1.01
     lo, hi = r.window
     assert lo == 2.0 and hi == pytest.approx(r.surface_z - 2.0)
     # bulk of a crystal column: 12 contacts each; forces grow with depth around their mean
-    stats = r.window_statistics()
-    assert stats["z"].size == np.count_nonzero(r.in_window) > 0
+    stats = window_statistics(r)
+    assert stats["z"].size == np.count_nonzero(in_window(r)) > 0
     assert np.all(stats["z"] >= 8)
     assert np.mean(stats["f"]) == pytest.approx(1.0, rel=1e-12)
 
@@ -94,13 +96,13 @@ def test_bad_input():
 
 def test_amorphous_sediment_small():
     r = sediment_amorphous(600, width=6.0, gravity=G, seed=1, window=(2.0, 2.0))
-    assert r.protocol == "GA" and r.jammed
+    assert r.protocol == "sediment_amorphous" and r.jammed
     assert r.base_force == pytest.approx(r.packing.n * G, rel=1e-6)
     # random deposition of frictionless spheres: near random close packing, well below fcc
-    assert 0.60 < r.phi < 0.68
+    assert 0.60 < r.phi_bulk < 0.68
 
 
 @pytest.mark.slow
 def test_amorphous_sediment_near_064():
     r = sediment_amorphous(4000, width=12.0, seed=2)
-    assert r.jammed and 0.62 < r.phi < 0.66
+    assert r.jammed and 0.62 < r.phi_bulk < 0.66

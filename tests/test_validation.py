@@ -115,11 +115,6 @@ P = forcehet.fcc(1)
         (dict(max_steps=2.5), "max_steps"),
         (dict(force_tol=-1.0), "force_tol"),
         (dict(force_tol=np.inf), "force_tol"),
-        (dict(skin=-0.1), "skin"),
-        (dict(skin=np.nan), "skin"),
-        (dict(potential="lennard-jones"), "potential"),
-        (dict(k=0.0), "k"),
-        (dict(k=-1.0), "k"),
         (dict(progress_every=0), "progress_every"),
         (dict(fire={"dt_maximum": 1.0}), "fire"),
         (dict(cg={"line_tol": 0.0}), "cg"),
@@ -143,12 +138,32 @@ def test_minimize_rejects(kwargs, name):
     ],
 )
 def test_evaluators_reject(func):
-    with pytest.raises(ValueError, match="potential"):
-        func(P, potential="morse")
-    with pytest.raises(ValueError, match="k"):
-        func(P, k=-2.0)
-    with pytest.raises(ValueError, match="k"):
-        func(P, k=np.nan)
+    with pytest.raises(TypeError, match="model"):
+        func(P, "morse")
+    if func is not forcehet.contacts:  # contacts are pairs whatever else the scene has
+        with pytest.raises(ValueError, match="external terms"):
+            func(P, forcehet.Model(gravity=1e-3, base_z=0.0))
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(skin=-0.1), "skin"),
+        (dict(skin=np.nan), "skin"),
+        (dict(potential="lennard-jones"), "potential"),
+        (dict(k=0.0), "k"),
+        (dict(k=-1.0), "k"),
+        (dict(k=np.nan), "k"),
+        (dict(k=1e-300), "k"),
+        (dict(k=1e300), "k"),
+        (dict(gravity=-1.0, base_z=0.0), "gravity"),
+        (dict(gravity=1e-3), "base"),
+        (dict(base_z=np.inf), "base_z"),
+    ],
+)
+def test_model_rejects(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        forcehet.Model(**kwargs)
 
 
 def test_contacts_rejects():

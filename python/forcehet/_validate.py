@@ -62,3 +62,14 @@ def choice(value, name: str, options) -> str:
     if value not in options:
         raise ValueError(f"{name} must be one of {sorted(options)}, got {value!r}")
     return value
+
+
+def as_seed(seed, name: str = "seed") -> int:
+    """An explicit seed as the int stored with a result: an int in [0, 2^64), or a
+    numpy SeedSequence or Generator, from which one 64-bit integer is drawn (so the stored
+    int makes the same result again; a Generator is advanced by the draw)."""
+    if isinstance(seed, np.random.SeedSequence):
+        return int(seed.generate_state(1, np.uint64)[0])
+    if isinstance(seed, np.random.Generator):
+        return int(seed.integers(0, 2**63, dtype=np.int64))
+    return integer(seed, name, low=0, high=2**64 - 1)

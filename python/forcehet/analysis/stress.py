@@ -14,18 +14,7 @@ import numpy as np
 from forcehet import _core
 from forcehet._validate import integer, real_number
 from forcehet.analysis._common import as_contacts
-from forcehet.system.lattice import PHI_FCC
-
-
-def fcc_pressure(phi: float, k: float = 1.0) -> float:
-    """Static pressure of the unit-diameter fcc crystal at packing fraction phi (k / d0).
-
-    p = 2 sqrt(2) F / a^2 with a = (PHI_FCC / phi)^(1/3) and F = 2 k (1 - a)
-    (physics.md: 3.8694006206e-3 at phi = 0.742); 0 below PHI_FCC.
-    """
-    phi = real_number(phi, "phi", low=0.0, high=1.0, low_open=True, high_open=True)
-    a = (PHI_FCC / phi) ** (1.0 / 3.0)
-    return 2.0 * np.sqrt(2.0) * max(2.0 * k * (1.0 - a), 0.0) / a**2
+from forcehet.system.evaluation import fcc_pressure
 
 
 def particle_stress(packing, contacts=None, volume=None) -> np.ndarray:

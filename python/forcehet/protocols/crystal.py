@@ -14,48 +14,22 @@ same arguments give bitwise the same packing.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
-from forcehet._validate import integer, real_number
+from forcehet._validate import as_seed, integer, real_number
 from forcehet.protocols.labels import LABELS, fraction_of
-from forcehet.relax.minimizers import DEFAULT_FTOL, MinimizeResult, minimize
-from forcehet.system.contact_network import contacts
+from forcehet.protocols.registry import protocol
+from forcehet.protocols.result import ProtocolResult, is_jammed
+from forcehet.protocols.selection import select_fraction
+from forcehet.relax import DEFAULT_FTOL, minimize
+from forcehet.relax.result import model_params
 from forcehet.system.lattice import fcc, random_packing
+from forcehet.system.model import Model, as_model
 from forcehet.system.packing import Packing
 
 #: A1 and A2 of the study: random initial positions minimised at these packing fractions.
 PHI_A1 = 0.742
 PHI_A2 = 0.64
-
-
-@dataclass(frozen=True, eq=False)
-class ProtocolResult:
-    """One configuration made by a protocol.
-
-    Attributes:
-        packing: the final, minimised Packing.
-        minimization: the MinimizeResult of the final minimisation.
-        protocol: "vacancies", "bidisperse" or "amorphous".
-        params: every argument that defines the run (protocol, seed, label, fraction,
-            n_removed or n_resized, cells or n, phi, shrink, method, ftol, minimize_kwargs,
-            n_initial), plain values only, so that ``remake(params)`` gives the same packing.
-        jammed: the final packing is a jammed solid: the minimisation converged, the pressure
-            is > 0 and the backbone (rattlers removed) has at least d (N_nr - 1) + 1 = 3 N_nr - 2
-            contacts, the isostatic count of a periodic packing (z >= 6 - 4 / N_nr).
-        initial: the packing handed to the minimiser (after removal and compression).
-        selected: indices (into the initial fcc) of the removed or resized particles
-            (empty for amorphous).
-    """
-
-    packing: Packing
-    minimization: MinimizeResult
-    protocol: str
-    params: dict
-    jammed: bool
-    initial: Packing
-    selected: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
 
 def _fraction(fraction, label) -> tuple:
@@ -74,52 +48,43 @@ def _fraction(fraction, label) -> tuple:
     return fraction, (named[0] if named else None)
 
 
-def _count(fraction: float, n: int) -> int:
-    # Round half up (Python's round() rounds half to even, which nobody expects here).
-    return int(np.floor(fraction * n + 0.5))
-
-
-def is_jammed(result: MinimizeResult, min_contacts: int = 4) -> bool:
-    """Jammed: converged, p > 0, and backbone contacts >= 3 (N_nr - 1) + 1 (see
-    ProtocolResult.jammed)."""
-    if not result.converged or not result.pressure > 0.0:
-        return False
-    c = contacts(result.packing, min_contacts=min_contacts)
-    n_nr = c.n - c.n_rattlers
-    return n_nr > 1 and int(np.count_nonzero(c.backbone)) >= 3 * (n_nr - 1) + 1
-
-
-def _finish(protocol, initial, params, method, ftol, minimize_kwargs, selected):
-    result = minimize(initial, method=method, ftol=ftol, **minimize_kwargs)
+def _finish(protocol, initial, params, method, ftol, model, minimize_kwargs, selected, result):
     # A progress callback is not part of what defines the run (and is not storable).
     stored = {k: v for k, v in minimize_kwargs.items() if k != "progress"}
-    params.update(method=method, ftol=float(ftol), minimize_kwargs=stored)
+    params.update(method=method, ftol=float(ftol), minimize_kwargs=stored, **model_params(model))
     return ProtocolResult(
         packing=result.packing,
         minimization=result,
         protocol=protocol,
         params=params,
-        jammed=is_jammed(result),
+        jammed=is_jammed(result, model),
         initial=initial,
-        selected=np.asarray(selected, dtype=np.int64),
+        selected=np.asarray(np.sort(selected), dtype=np.int64),
     )
 
 
-def _choose(cells, fraction, label, phi, seed):
+def _choose(cells, fraction, label, phi, seed, steps):
     fraction, label = _fraction(fraction, label)
     phi = real_number(phi, "phi", low=0.0, high=1.0, low_open=True, high_open=True)
-    seed = integer(seed, "seed", low=0)
+    seed = as_seed(seed)
+    steps = integer(steps, "steps", low=1)
     crystal = fcc(cells, phi=phi)
-    n_sel = _count(fraction, crystal.n)
-    if n_sel >= crystal.n:
-        raise ValueError(f"fraction {fraction} would select all {crystal.n} particles")
-    rng = np.random.default_rng(seed)
-    selected = np.sort(rng.choice(crystal.n, size=n_sel, replace=False))
+    selected = select_fraction(crystal.n, fraction, seed, sort=False)
+    if steps > max(1, selected.size):
+        raise ValueError(f"steps must be in [1, {max(1, selected.size)}] (the selected count)")
     cells_param = int(cells) if np.ndim(cells) == 0 else [int(c) for c in cells]
     params = dict(
-        cells=cells_param, fraction=fraction, label=label, phi=phi, seed=seed, n_initial=crystal.n
+        cells=cells_param,
+        fraction=fraction,
+        label=label,
+        phi=phi,
+        seed=seed,
+        steps=steps,
+        n_initial=crystal.n,
     )
-    return crystal, selected, params
+    # Removal in several steps takes the random choice in the order it was drawn, so each
+    # step is itself a uniform random fraction of what is left.
+    return crystal, selected, np.array_split(selected, steps), params
 
 
 #: Default minimisers per regime, the fastest to the default tolerance measured in
@@ -141,15 +106,18 @@ def amorphous_method(phi: float) -> str:
     return DEEP_AMORPHOUS_METHOD if phi >= DEEP_PHI else AMORPHOUS_METHOD
 
 
+@protocol("vacancies")
 def vacancies(
     cells,
     fraction: float | None = None,
     *,
     label: str | None = None,
     phi: float = 0.742,
-    seed: int,
+    seed,
+    steps: int = 1,
     method: str = CRYSTAL_METHOD,
     ftol: float = DEFAULT_FTOL,
+    model: Model | None = None,
     **minimize_kwargs,
 ) -> ProtocolResult:
     """Protocol (i): an fcc crystal with vacancies, compressed back to phi and minimised.
@@ -159,20 +127,32 @@ def vacancies(
         fraction: delta N / N in [0, 1); n_removed = round(fraction N) (half up).
         label: instead of fraction, one of "C1".."C12" (forcehet.labels.LABELS).
         phi: packing fraction of the crystal and of the final packing, in (0, 1).
-        seed: seed (>= 0) of the choice of removed particles.
-        method, ftol, minimize_kwargs: passed to forcehet.minimize.
+        seed: seed of the choice of removed particles (int >= 0, or a SeedSequence or
+            Generator, stored as the int it gives).
+        steps: remove the particles in this many equal random batches, compressing back to
+            phi and minimising after each (1: all at once, the study's protocol).
+        method, ftol, model, minimize_kwargs: passed to forcehet.minimize.
 
     Returns:
         ProtocolResult; params["n_removed"] is delta N.
     """
-    crystal, selected, params = _choose(cells, fraction, label, phi, seed)
-    keep = np.ones(crystal.n, dtype=bool)
-    keep[selected] = False
-    initial = crystal.subset(keep).with_phi(params["phi"])
+    model = as_model(model)
+    crystal, selected, batches, params = _choose(cells, fraction, label, phi, seed, steps)
+    alive = np.arange(crystal.n)
+    current, result, initial = crystal, None, None
+    for batch in batches:
+        stays = ~np.isin(alive, batch)
+        current, alive = current.subset(stays).with_phi(params["phi"]), alive[stays]
+        initial = current if initial is None else initial
+        result = minimize(current, method=method, ftol=ftol, model=model, **minimize_kwargs)
+        current = result.packing
     params.update(protocol="vacancies", n_removed=int(selected.size))
-    return _finish("vacancies", initial, params, method, ftol, minimize_kwargs, selected)
+    return _finish(
+        "vacancies", initial, params, method, ftol, model, minimize_kwargs, selected, result
+    )
 
 
+@protocol("bidisperse")
 def bidisperse(
     cells,
     fraction: float | None = None,
@@ -180,15 +160,18 @@ def bidisperse(
     label: str | None = None,
     shrink: float = 0.10,
     phi: float = 0.742,
-    seed: int,
+    seed,
+    steps: int = 1,
     method: str = CRYSTAL_METHOD,
     ftol: float = DEFAULT_FTOL,
+    model: Model | None = None,
     **minimize_kwargs,
 ) -> ProtocolResult:
     """Protocol (ii): fcc with a random fraction of the particles shrunk, back to phi, minimised.
 
     Args:
-        cells, fraction, label, phi, seed, method, ftol, minimize_kwargs: as in `vacancies`.
+        cells, fraction, label, phi, seed, steps, method, ftol, model, minimize_kwargs: as
+            in `vacancies` (steps: resize in batches, re-quenching after each).
         shrink: relative diameter reduction in (0, 1): chosen diameters become d (1 - shrink).
 
     Returns:
@@ -196,27 +179,37 @@ def bidisperse(
         tables) is delta N.
     """
     shrink = real_number(shrink, "shrink", low=0.0, high=1.0, low_open=True, high_open=True)
-    crystal, selected, params = _choose(cells, fraction, label, phi, seed)
-    radii = crystal.radii.copy()
-    radii[selected] *= 1.0 - shrink
-    initial = Packing(crystal.positions, radii, crystal.box, crystal.periodic)
-    initial = initial.with_phi(params["phi"])
+    model = as_model(model)
+    crystal, selected, batches, params = _choose(cells, fraction, label, phi, seed, steps)
+    current, result, initial = crystal, None, None
+    for batch in batches:
+        radii = current.radii.copy()
+        radii[batch] *= 1.0 - shrink
+        current = Packing(current.positions, radii, current.box, current.periodic)
+        current = current.with_phi(params["phi"])
+        initial = current if initial is None else initial
+        result = minimize(current, method=method, ftol=ftol, model=model, **minimize_kwargs)
+        current = result.packing
     params.update(
         protocol="bidisperse",
         shrink=shrink,
         n_resized=int(selected.size),
         n_removed=int(selected.size),
     )
-    return _finish("bidisperse", initial, params, method, ftol, minimize_kwargs, selected)
+    return _finish(
+        "bidisperse", initial, params, method, ftol, model, minimize_kwargs, selected, result
+    )
 
 
+@protocol("amorphous")
 def amorphous(
     n: int,
     phi: float,
     *,
-    seed: int,
+    seed,
     method: str | None = None,
     ftol: float = DEFAULT_FTOL,
+    model: Model | None = None,
     **minimize_kwargs,
 ) -> ProtocolResult:
     """A1 / A2: n uniformly random spheres (d = 1) minimised at packing fraction phi.
@@ -235,7 +228,8 @@ def amorphous(
     """
     n = integer(n, "n", low=2)
     phi = real_number(phi, "phi", low=0.0, high=1.0, low_open=True, high_open=True)
-    seed = integer(seed, "seed", low=0)
+    seed = as_seed(seed)
+    model = as_model(model)
     if method is None:
         method = amorphous_method(phi)
     initial = random_packing(n, phi, seed)
@@ -249,22 +243,5 @@ def amorphous(
         n_removed=0,
         n_initial=n,
     )
-    return _finish("amorphous", initial, params, method, ftol, minimize_kwargs, [])
-
-
-def remake(params: dict) -> ProtocolResult:
-    """Run again the protocol described by a ProtocolResult.params dict."""
-    p = dict(params)
-    kw = dict(p.get("minimize_kwargs") or {})
-    common = dict(seed=p["seed"], method=p["method"], ftol=p["ftol"], **kw)
-    if p["protocol"] == "vacancies":
-        return vacancies(p["cells"], p["fraction"], phi=p["phi"], **common)
-    if p["protocol"] == "bidisperse":
-        return bidisperse(p["cells"], p["fraction"], shrink=p["shrink"], phi=p["phi"], **common)
-    if p["protocol"] == "amorphous":
-        return amorphous(p["n"], p["phi"], **common)
-    raise ValueError(f"protocol must be vacancies, bidisperse or amorphous, got {p['protocol']!r}")
-
-
-# Packings just above jamming (O'Hern et al. 2003 bisection in phi) live in jamming.py; they
-# are a protocol too, so they are reachable as protocols.jammed.
+    result = minimize(initial, method=method, ftol=ftol, model=model, **minimize_kwargs)
+    return _finish("amorphous", initial, params, method, ftol, model, minimize_kwargs, [], result)

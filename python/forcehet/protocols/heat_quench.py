@@ -14,15 +14,16 @@ instantaneous temperature drop.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
-from forcehet._validate import integer, real_number
+from forcehet._validate import as_seed, integer, real_number
+from forcehet.protocols.registry import protocol
+from forcehet.protocols.result import ProtocolResult, is_jammed
+from forcehet.relax import DEFAULT_FTOL
 from forcehet.relax.md import default_dt, maxwell_boltzmann, quench, run_md
-from forcehet.relax.minimizers import DEFAULT_FTOL, MinimizeResult
-from forcehet.system.lattice import _cells3, fcc, random_packing
-from forcehet.system.model import check_potential
+from forcehet.relax.result import model_params
+from forcehet.system.lattice import cell_counts, fcc, random_packing
+from forcehet.system.model import Model, as_model
 from forcehet.system.packing import Packing
 
 #: Liquid temperature of the glass (k d0^2): about 4x the superheating limit of fcc.
@@ -42,7 +43,7 @@ def fcc_order(p: Packing, cells) -> float:
     """Mean Bragg amplitude |(1/N) sum_i exp(i G . x_i)| over the fcc reciprocal vectors
     G = (2 pi / a)(+-1, +-1, +-1) (four) and (2 pi / a)(2, 0, 0) (three), a the cubic cell of
     the box p.box / cells: 1 for the perfect crystal, O(1 / sqrt(N)) for a liquid."""
-    cell = p.box / np.asarray(_cells3(cells), dtype=float)
+    cell = p.box / np.asarray(cell_counts(cells), dtype=float)
     g = np.array([[1, 1, 1], [1, 1, -1], [1, -1, 1], [-1, 1, 1], [2, 0, 0], [0, 2, 0], [0, 0, 2]])
     q = 2.0 * np.pi * g / cell[None, :]
     amp = np.zeros(len(q))
@@ -51,66 +52,34 @@ def fcc_order(p: Packing, cells) -> float:
     return float(np.mean(np.abs(amp)) / p.n)
 
 
-@dataclass(frozen=True, eq=False)
-class HeatQuenchResult:
-    """A packing made by heating (Langevin) then quenching (damped MD) to T = 0.
-
-    Attributes:
-        packing: the final T = 0 Packing; minimization: MinimizeResult of the quench.
-        protocol: "glass" or "melted_crystal".
-        params: every parameter, seed included.
-        jammed: quench static with pressure > 0.
-        initial: the Packing before heating (random start or fcc).
-        hot: the Packing at the end of the heating (the liquid / the partly melted crystal).
-        heating_time: time spent hot (sqrt(m / k)); heating_steps, heating_wall_time (s).
-        hot_temperature: kinetic temperature 2 K / (3 N) at the end of the heating.
-        order_hot, order_final: fcc_order of the hot and the quenched packing (melted
-            crystal only; NaN for the glass).
-    """
-
-    packing: Packing
-    minimization: MinimizeResult
-    protocol: str
-    params: dict
-    jammed: bool
-    initial: Packing
-    hot: Packing
-    heating_time: float
-    heating_steps: int
-    heating_wall_time: float
-    hot_temperature: float
-    order_hot: float = float("nan")
-    order_final: float = float("nan")
-    extra: dict = field(default_factory=dict)
-
-
-def _check(temperature, time, bath_damping, quench_damping, dt, seed, potential, k):
+def _check(temperature, time, bath_damping, quench_damping, dt, seed, model):
     temperature = real_number(temperature, "temperature", low=0.0, low_open=True)
     time = real_number(time, "time", low=0.0)
     bath_damping = real_number(bath_damping, "bath_damping", low=0.0, low_open=True)
     quench_damping = real_number(quench_damping, "quench_damping", low=0.0, low_open=True)
-    seed = integer(seed, "seed", low=0)
-    potential, k = check_potential(potential, k)
-    dt = default_dt(potential, k) if dt is None else real_number(dt, "dt", low=0.0, low_open=True)
-    return temperature, time, bath_damping, quench_damping, dt, seed, potential, k
+    seed = as_seed(seed)
+    model = as_model(model)
+    model.require_pair_only("a heat-quench protocol")
+    dt = default_dt(model) if dt is None else real_number(dt, "dt", low=0.0, low_open=True)
+    return temperature, time, bath_damping, quench_damping, dt, seed, model
 
 
+@protocol("glass")
 def glass(
     n: int,
     phi: float = 0.742,
     *,
     temperature: float = GLASS_TEMPERATURE,
-    seed: int = 0,
+    seed=0,
     time: float = 200.0,
     bath_damping: float = BATH_DAMPING,
     quench_damping: float = QUENCH_DAMPING,
     dt: float | None = None,
     ftol: float = DEFAULT_FTOL,
     max_steps: int = 1_000_000,
-    potential: str = "harmonic",
-    k: float = 1.0,
+    model: Model | None = None,
     progress=None,
-) -> HeatQuenchResult:
+) -> ProtocolResult:
     """A soft-sphere glass: a liquid equilibrated at `temperature`, quenched fast to T = 0.
 
     Args:
@@ -120,11 +89,17 @@ def glass(
         time: equilibration time of the liquid (sqrt(m / k)), from the random start.
         bath_damping: Langevin friction while hot; quench_damping: damping of the quench
             (the quench starts from the hot velocities: a fast, instantaneous quench).
-        dt, ftol, max_steps, potential, k: as in forcehet.dynamics.quench.
+        dt, ftol, max_steps, model: as in forcehet.relax.quench (model: the pair Model).
+
+    Returns:
+        ProtocolResult with details hot (the Packing at the end of the heating),
+        heating_time (sqrt(m / k)), heating_steps, heating_wall_time (s), hot_temperature
+        (kinetic 2 K / (3 N) at the end of the heating), order_hot and order_final (fcc_order;
+        NaN for the glass).
     """
     n = integer(n, "n", low=2)
-    temperature, time, bath_damping, quench_damping, dt, seed, potential, k = _check(
-        temperature, time, bath_damping, quench_damping, dt, seed, potential, k
+    temperature, time, bath_damping, quench_damping, dt, seed, model = _check(
+        temperature, time, bath_damping, quench_damping, dt, seed, model
     )
     start = random_packing(n, phi, seed)
     steps = round(time / dt)
@@ -136,17 +111,14 @@ def glass(
         temperature=temperature,
         seed=seed + 1,
         velocities=maxwell_boltzmann(n, temperature, seed + 2),
-        skin=HOT_SKIN,
-        potential=potential,
-        k=k,
+        model=model.replace(skin=HOT_SKIN),
         progress=progress,
     )
     relaxed = quench(
         hot.packing,
         ftol=ftol,
         max_steps=max_steps,
-        potential=potential,
-        k=k,
+        model=model,
         damping=quench_damping,
         dt=dt,
         velocities=hot.velocities,
@@ -163,32 +135,36 @@ def glass(
         dt=dt,
         ftol=ftol,
         max_steps=max_steps,
-        potential=potential,
-        k=k,
         skin_hot=HOT_SKIN,
+        **model_params(model),
     )
-    return HeatQuenchResult(
+    return ProtocolResult(
         packing=relaxed.packing,
         minimization=relaxed,
         protocol="glass",
         params=params,
-        jammed=bool(relaxed.converged and relaxed.pressure > 0),
+        jammed=is_jammed(relaxed, model),
         initial=start,
-        hot=hot.packing,
-        heating_time=hot.steps * dt,
-        heating_steps=hot.steps,
-        heating_wall_time=hot.wall_time,
-        hot_temperature=hot.kinetic_temperature,
+        details={
+            "hot": hot.packing,
+            "heating_time": hot.steps * dt,
+            "heating_steps": hot.steps,
+            "heating_wall_time": hot.wall_time,
+            "hot_temperature": hot.kinetic_temperature,
+            "order_hot": float("nan"),
+            "order_final": float("nan"),
+        },
     )
 
 
+@protocol("melted_crystal")
 def melted_crystal(
     cells,
     phi: float = 0.742,
     *,
     temperature: float = MELT_TEMPERATURE,
     time: float = 400.0,
-    seed: int = 0,
+    seed=0,
     target_order: float | None = 0.2,
     check_every: float = 2.0,
     bath_damping: float = BATH_DAMPING,
@@ -196,10 +172,9 @@ def melted_crystal(
     dt: float | None = None,
     ftol: float = DEFAULT_FTOL,
     max_steps: int = 1_000_000,
-    potential: str = "harmonic",
-    k: float = 1.0,
+    model: Model | None = None,
     progress=None,
-) -> HeatQuenchResult:
+) -> ProtocolResult:
     """fcc heated (Langevin) until partly melted, then quenched back to T = 0.
 
     Melting a periodic crystal starts by nucleation, at a random time: heating runs in
@@ -220,8 +195,8 @@ def melted_crystal(
         check_every: time between order checks (each chunk is one core call).
         the rest: as in ``glass``.
     """
-    temperature, time, bath_damping, quench_damping, dt, seed, potential, k = _check(
-        temperature, time, bath_damping, quench_damping, dt, seed, potential, k
+    temperature, time, bath_damping, quench_damping, dt, seed, model = _check(
+        temperature, time, bath_damping, quench_damping, dt, seed, model
     )
     if target_order is not None:
         target_order = real_number(
@@ -243,9 +218,7 @@ def melted_crystal(
             temperature=temperature,
             seed=seed + 1 + c,
             velocities=v,
-            skin=HOT_SKIN,
-            potential=potential,
-            k=k,
+            model=model.replace(skin=HOT_SKIN),
             progress=progress,
         )
         p, v, c = run.packing, run.velocities, c + 1
@@ -259,15 +232,14 @@ def melted_crystal(
         p,
         ftol=ftol,
         max_steps=max_steps,
-        potential=potential,
-        k=k,
+        model=model,
         damping=quench_damping,
         dt=dt,
         velocities=v,
         progress=progress,
     )
     params = dict(
-        cells=_cells3(cells),
+        cells=cell_counts(cells),
         phi=phi,
         temperature=temperature,
         time=time,
@@ -279,22 +251,23 @@ def melted_crystal(
         dt=dt,
         ftol=ftol,
         max_steps=max_steps,
-        potential=potential,
-        k=k,
         skin_hot=HOT_SKIN,
+        **model_params(model),
     )
-    return HeatQuenchResult(
+    return ProtocolResult(
         packing=relaxed.packing,
         minimization=relaxed,
         protocol="melted_crystal",
         params=params,
-        jammed=bool(relaxed.converged and relaxed.pressure > 0),
+        jammed=is_jammed(relaxed, model),
         initial=crystal,
-        hot=p,
-        heating_time=done * dt,
-        heating_steps=done,
-        heating_wall_time=wall,
-        hot_temperature=temp,
-        order_hot=order,
-        order_final=fcc_order(relaxed.packing, cells),
+        details={
+            "hot": p,
+            "heating_time": done * dt,
+            "heating_steps": done,
+            "heating_wall_time": wall,
+            "hot_temperature": temp,
+            "order_hot": order,
+            "order_final": fcc_order(relaxed.packing, cells),
+        },
     )

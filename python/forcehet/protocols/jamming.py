@@ -21,15 +21,16 @@ floor (times a safety factor) when it asks for less, and the result says so in `
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
 from forcehet import _core
-from forcehet._validate import choice, integer, real_number
-from forcehet.relax.result import core_params, make_result, stop_criteria
+from forcehet._validate import as_seed, choice, integer, real_number
+from forcehet.protocols.registry import protocol
+from forcehet.protocols.result import ProtocolResult, is_jammed
+from forcehet.relax.result import core_params, make_result, model_params, stop_criteria
+from forcehet.system.evaluation import pressure_from_stress, stress_from_virial
 from forcehet.system.lattice import random_packing
-from forcehet.system.model import check_potential
+from forcehet.system.model import Model, as_model
 from forcehet.system.packing import Packing
 
 #: Energy per particle (k d0^2) below which a minimised packing counts as unjammed: overlaps
@@ -39,40 +40,18 @@ ENERGY_FLOOR = 1e-20
 BISECT_FTOL = 1e-5
 #: Safety factor over the round-off floor 2 eps L / <F> of the relative force tolerance.
 ROUNDOFF_FACTOR = 20.0
+#: Neighbour-list skin of the default model here (d0): the many short minimisations near
+#: jamming move particles little, so a small list is cheapest.
+JAMMING_SKIN = 0.1
 
 _METHODS = ("fire", "cg", "lbfgs")
-
-
-@dataclass(frozen=True, eq=False)
-class JammedResult:
-    """A packing a controlled distance above its jamming point.
-
-    Attributes:
-        packing: the minimised packing at phi = phi_j + delta_phi (or at the target pressure).
-        phi_j: estimate of the jamming packing fraction (midpoint of the final bracket).
-        phi_j_bracket: (phi_lo, phi_hi): largest unjammed and smallest jammed phi seen.
-        pressure: pressure of `packing` (k / d0).
-        delta_phi: packing.phi - phi_j.
-        minimization: MinimizeResult of the final minimisation.
-        params: everything needed to reproduce it (n, seed, target, tolerances, method).
-        history: one dict per minimisation: phi, energy per particle, pressure, jammed, steps.
-    """
-
-    packing: Packing
-    phi_j: float
-    phi_j_bracket: tuple
-    pressure: float
-    delta_phi: float
-    minimization: object
-    params: dict
-    history: list = field(default_factory=list)
 
 
 class _Relaxer:
     """Minimises at fixed box and classifies jammed / unjammed; keeps the history."""
 
-    def __init__(self, method, potential, k, skin, bisect_max_steps, max_steps, options):
-        self.method, self.potential, self.k, self.skin = method, potential, k, skin
+    def __init__(self, method, model, bisect_max_steps, max_steps, options):
+        self.method, self.model = method, model
         self.bisect_max_steps, self.max_steps = bisect_max_steps, max_steps
         self.fire = core_params(_core.FireParams, options.get("fire"), "fire")
         self.cg = core_params(_core.CgParams, options.get("cg"), "cg")
@@ -90,8 +69,9 @@ class _Relaxer:
             return state["energy"] >= limit
 
         raw = _core.minimize(
-            p.positions, p.radii, p.box, p.periodic, self.method, self.potential, self.k,
-            stop, self.skin, self.fire, self.cg, below_floor if floor else None, self.lbfgs,
+            p.positions, p.radii, p.box, p.periodic, self.method, self.model.potential,
+            self.model.k, stop, self.model.skin, self.fire, self.cg,
+            below_floor if floor else None, self.lbfgs,
         )  # fmt: skip
         return raw, stop
 
@@ -100,7 +80,7 @@ class _Relaxer:
         raw, _ = self.raw(p, ftol, floor=True)
         q = p.with_positions(raw["positions"])
         e_per = raw["energy"] / p.n
-        pressure = float(np.trace(raw["virial"]) / (3.0 * p.volume))
+        pressure = pressure_from_stress(stress_from_virial(raw["virial"], p.volume))
         # Interrupted = the energy fell below the floor: unjammed. Otherwise (converged, or
         # bisect_max_steps / stalled just above phi_J) the energy that is left decides.
         jammed = raw["stopped_by"] != "interrupted" and e_per > ENERGY_FLOOR
@@ -124,12 +104,13 @@ def _roundoff_ftol(p: Packing, mean_force: float, k: float) -> float:
     return ROUNDOFF_FACTOR * 2.0 * k * np.finfo(float).eps * float(np.max(p.box)) / mean_force
 
 
+@protocol("jammed")
 def jammed(
     n: int,
     *,
     pressure: float | None = None,
     delta_phi: float | None = None,
-    seed: int,
+    seed,
     phi_start: float = 0.62,
     dphi_start: float = 1e-2,
     phi_tol: float | None = None,
@@ -140,11 +121,9 @@ def jammed(
     max_steps: int = 2_000_000,
     bisect_max_steps: int = 200_000,
     max_iterations: int = 200,
-    skin: float = 0.1,
-    potential: str = "harmonic",
-    k: float = 1.0,
+    model: Model | None = None,
     **options,
-) -> JammedResult:
+) -> ProtocolResult:
     """A packing of n spheres just above its jamming point, by bisection in phi.
 
     Exactly one of ``pressure`` and ``delta_phi`` is given.
@@ -169,18 +148,25 @@ def jammed(
         bisect_max_steps: iteration limit of each classifying minimisation; one that hits it
             (a packing within ~1e-9 of phi_J relaxes very slowly) is classified by its energy.
         max_iterations: limit on the number of minimisations in all.
-        skin, potential, k: as in forcehet.minimize.
+        model: the pair Model (None: harmonic, k = 1, with the small skin 0.1 that suits
+            the many short minimisations near jamming).
         **options: fire=, cg=, lbfgs= parameter dicts for the minimiser.
 
     Returns:
-        JammedResult.
+        ProtocolResult with details phi_j (midpoint of the final bracket), phi_j_bracket
+        (largest unjammed, smallest jammed phi seen), delta_phi (packing.phi - phi_j),
+        pressure (k / d0) and history (one dict per minimisation: phi, energy per particle,
+        pressure, jammed, steps).
 
     Raises:
         ValueError: bad arguments, or both / neither of pressure and delta_phi.
         RuntimeError: the bisection did not bracket phi_J within max_iterations.
     """
     n = integer(n, "n", low=2)
-    seed = integer(seed, "seed", low=0)
+    seed = as_seed(seed)
+    model = Model(skin=JAMMING_SKIN) if model is None else as_model(model)
+    model.require_pair_only("jammed")
+    k = model.k
     if (pressure is None) == (delta_phi is None):
         raise ValueError("jammed: give exactly one of pressure= and delta_phi=")
     if pressure is not None:
@@ -199,8 +185,6 @@ def jammed(
     max_steps = integer(max_steps, "max_steps", low=1)
     bisect_max_steps = integer(bisect_max_steps, "bisect_max_steps", low=1)
     max_iterations = integer(max_iterations, "max_iterations", low=2)
-    skin = real_number(skin, "skin", low=0.0)
-    potential, k = check_potential(potential, k)
     unknown = set(options) - {"fire", "cg", "lbfgs"}
     if unknown:
         raise ValueError(f"jammed: unknown options {sorted(unknown)}")
@@ -209,11 +193,11 @@ def jammed(
         phi_tol = delta_phi / 100.0 if delta_phi is not None else 1e-2 * pressure / k
     phi_tol = real_number(max(phi_tol, 1e-12), "phi_tol", low=0.0, low_open=True)
 
-    relax = _Relaxer(method, potential, k, skin, bisect_max_steps, max_steps, options)
-    p, is_jammed, _ = relax.classify(random_packing(n, phi_start, seed, radii), BISECT_FTOL)
-    phi_lo, phi_hi = (-np.inf, p.phi) if is_jammed else (p.phi, np.inf)
-    best = p if is_jammed else None  # the smallest-phi jammed packing so far
-    step, direction = dphi_start, (-1 if is_jammed else 1)
+    relax = _Relaxer(method, model, bisect_max_steps, max_steps, options)
+    p, start_jammed, _ = relax.classify(random_packing(n, phi_start, seed, radii), BISECT_FTOL)
+    phi_lo, phi_hi = (-np.inf, p.phi) if start_jammed else (p.phi, np.inf)
+    best = p if start_jammed else None  # the smallest-phi jammed packing so far
+    step, direction = dphi_start, (-1 if start_jammed else 1)
     iterations = 1
     while not (np.isfinite(phi_lo) and np.isfinite(phi_hi) and phi_hi - phi_lo <= phi_tol):
         if iterations >= max_iterations:
@@ -249,8 +233,7 @@ def jammed(
         final,
         raw,
         method=method,
-        potential=potential,
-        k=k,
+        model=model,
         ftol=stop.ftol,
         force_tol=0.0,
         max_steps=max_steps,
@@ -271,20 +254,23 @@ def jammed(
         "energy_floor": ENERGY_FLOOR,
         "max_steps": max_steps,
         "bisect_max_steps": bisect_max_steps,
-        "skin": skin,
-        "potential": potential,
-        "k": k,
         "minimisations": len(relax.history) + 2,
+        **model_params(model),
     }
-    return JammedResult(
+    return ProtocolResult(
         packing=result.packing,
-        phi_j=phi_j,
-        phi_j_bracket=(phi_lo, phi_hi),
-        pressure=result.pressure,
-        delta_phi=result.packing.phi - phi_j,
         minimization=result,
+        protocol="jammed",
         params=params,
-        history=relax.history,
+        jammed=is_jammed(result, model),
+        initial=random_packing(n, phi_start, seed, radii),
+        details={
+            "phi_j": phi_j,
+            "phi_j_bracket": (phi_lo, phi_hi),
+            "pressure": result.pressure,
+            "delta_phi": result.packing.phi - phi_j,
+            "history": relax.history,
+        },
     )
 
 
@@ -311,7 +297,7 @@ def _pressure_target(relax, best, phi_j, target, rtol, ftol, k, budget):
         q, jammed_now, pres = relax.classify(state.with_phi(phi), BISECT_FTOL)
         if jammed_now and abs(pres / target - 1.0) <= 0.5 * rtol:
             raw, stop, used = _final(relax, q, ftol, k)
-            pres_final = float(np.trace(raw["virial"]) / (3.0 * q.volume))
+            pres_final = pressure_from_stress(stress_from_virial(raw["virial"], q.volume))
             if abs(pres_final / target - 1.0) <= rtol:
                 return q, raw, stop, used
         if pres > target:

@@ -13,18 +13,33 @@ compressed to phi = 0.742 (6.8e-4).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
 from forcehet import _core
-from forcehet._validate import integer, real_number
-from forcehet.relax.md import quench
-from forcehet.relax.minimizers import DEFAULT_SKIN, MinimizeResult, minimize
-from forcehet.system.contact_network import Contacts, contacts
-from forcehet.system.lattice import PHI_FCC, _cells3, fcc
-from forcehet.system.model import check_potential
+from forcehet._validate import as_seed, integer, real_number
+from forcehet.analysis.profiles import normal_stress_profile, phi_profile, volume_between
+from forcehet.protocols.crystal import _fraction
+from forcehet.protocols.registry import protocol
+from forcehet.protocols.result import ProtocolResult, is_jammed
+from forcehet.protocols.selection import select_fraction
+from forcehet.relax import minimize, quench
+from forcehet.relax.result import model_params
+from forcehet.system.contact_network import contacts
+from forcehet.system.lattice import PHI_FCC, cell_counts, fcc
+from forcehet.system.model import Model, as_model
 from forcehet.system.packing import Packing
+
+__all__ = [
+    "DEFAULT_GRAVITY",
+    "DEFAULT_WINDOW",
+    "in_window",
+    "normal_stress_profile",
+    "phi_profile",
+    "sediment",
+    "sediment_amorphous",
+    "volume_between",
+    "window_statistics",
+]
 
 #: m g d0 / k of protocol (iii) (see the module docstring).
 DEFAULT_GRAVITY = 1e-4
@@ -38,126 +53,40 @@ SEDIMENT_FTOL = 1e-8
 #: (bottom, top) margins in d0 excluded from the depth average: above the base and below
 #: the surface, where layering and the free top change phi.
 DEFAULT_WINDOW = (5.0, 5.0)
+#: The largest gravity accepted (m g d0 / k): one layer's weight then overlaps a contact by
+#: a tenth of a diameter.
+MAX_GRAVITY = 0.2
+#: The largest overlap (d0) of the deepest contacts that the protocol accepts: beyond it the
+#: column is no longer a packing of slightly overlapping spheres.
+MAX_OVERLAP = 0.05
 
 
-@dataclass(frozen=True, eq=False)
-class SedimentResult:
-    """A sedimented packing and what was measured on it.
+def in_window(result: ProtocolResult) -> np.ndarray:
+    """(N,) bool: particles of a sediment whose centres lie in its depth window."""
+    z = result.packing.positions[:, 2]
+    return (z >= result.window[0]) & (z <= result.window[1])
 
-    Attributes:
-        packing: final Packing (periodic (True, True, False)), base at z = base_z.
-        minimization: MinimizeResult of the damped-MD relaxation under gravity (its energy
-            includes the gravitational and base energies; its stress uses the reference box).
-        protocol: "iii" (fcc start) or "GA" (amorphous start).
-        params: every parameter of the run, seed included.
-        jammed: relaxation static and with a contact network.
-        initial: the Packing before relaxation.
-        base_z: height of the base; surface_z: max_i (z_i + r_i), the top of the pile.
-        window: (z_lo, z_hi) of the depth average; phi: packing fraction in it (NaN if the
-            pile settled below the window).
-        profile_z, profile_phi: centres of the slabs and phi in each (exact sphere-slab
-            volumes), from the base to the top.
-        contacts: particle-particle contacts (forcehet.Contacts; base contacts not included).
-        base_contacts: particles touching the base; base_force: total force on the base
-            (= total weight N m g when static).
+
+def window_statistics(result: ProtocolResult) -> dict:
+    """Contact numbers and forces of a sediment's bulk (its depth window), for P(z) and P(f).
+
+    Returns a dict: "z" (contact numbers of the non-rattlers in the window; rattlers by
+    particle contacts only, base contacts do not enter, and the window keeps away from the
+    base), "f" (F / <F> over backbone contacts with both ends in the window, <F> their
+    mean), "mean_force" (<F>, k d0), "rattler_fraction" (in the window).
     """
-
-    packing: Packing
-    minimization: MinimizeResult
-    protocol: str
-    params: dict
-    jammed: bool
-    initial: Packing
-    base_z: float
-    surface_z: float
-    window: tuple
-    phi: float
-    profile_z: np.ndarray
-    profile_phi: np.ndarray
-    contacts: Contacts
-    base_contacts: int
-    base_force: float
-    extra: dict = field(default_factory=dict)
-
-    @property
-    def in_window(self) -> np.ndarray:
-        """(N,) bool: particles whose centres lie in the depth window."""
-        z = self.packing.positions[:, 2]
-        return (z >= self.window[0]) & (z <= self.window[1])
-
-    def window_statistics(self) -> dict:
-        """Contact numbers and forces of the bulk (the depth window), for P(z) and P(f).
-
-        Returns a dict: "z" (contact numbers of the non-rattlers in the window; rattlers by
-        particle contacts only, base contacts do not enter, and the window keeps away from
-        the base), "f" (F / <F> over backbone contacts with both ends in the window, <F>
-        their mean), "mean_force" (<F>, k d0), "rattler_fraction" (in the window).
-        """
-        c, inside = self.contacts, self.in_window
-        keep = inside & ~c.rattlers
-        both = c.backbone & inside[c.i] & inside[c.j]
-        forces = c.force[both]
-        mean = float(forces.mean()) if forces.size else float("nan")
-        return {
-            "z": c.z_backbone[keep],
-            "f": forces / mean if forces.size else forces,
-            "mean_force": mean,
-            "rattler_fraction": float(np.count_nonzero(inside & c.rattlers))
-            / max(1, int(np.count_nonzero(inside))),
-        }
-
-
-def _volume_below(z: np.ndarray, zc: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """Volume of each sphere (centre zc, radius r) below the planes z: shape (len(zc), len(z))."""
-    t = np.clip(z[None, :] - zc[:, None], -r[:, None], r[:, None])
-    rr = r[:, None]
-    return np.pi * (rr * rr * (t + rr) - (t**3 + rr**3) / 3.0)
-
-
-def volume_between(p: Packing, z_lo: float, z_hi: float) -> float:
-    """Total sphere volume between the planes z_lo < z_hi (exact caps)."""
-    v = _volume_below(np.array([z_lo, z_hi]), p.positions[:, 2], p.radii)
-    return float(np.sum(v[:, 1] - v[:, 0]))
-
-
-def phi_profile(p: Packing, base_z: float = 0.0, bin_width: float = 0.5, top=None) -> tuple:
-    """Packing fraction in slabs of width bin_width from base_z up to top.
-
-    Returns:
-        (centres, phi): slab centres (M,) and phi in each (M,), phi = sphere volume in the
-        slab / (L_x L_y bin_width).
-    """
-    bin_width = real_number(bin_width, "bin_width", low=0.0, low_open=True)
-    top = float(np.max(p.positions[:, 2] + p.radii)) if top is None else float(top)
-    edges = base_z + bin_width * np.arange(int(np.ceil((top - base_z) / bin_width)) + 1)
-    area = p.box[0] * p.box[1]
-    v = np.zeros(edges.size)
-    for s in range(0, p.n, 4096):  # chunks keep the (n, M) work array small
-        v += _volume_below(edges, p.positions[s : s + 4096, 2], p.radii[s : s + 4096]).sum(axis=0)
-    return 0.5 * (edges[1:] + edges[:-1]), np.diff(v) / (area * bin_width)
-
-
-def normal_stress_profile(p: Packing, z, potential: str = "harmonic", k: float = 1.0) -> np.ndarray:
-    """sigma_zz(z) by the method of planes: the z-force that the contacts crossing each plane
-    z transmit to the particles above it, per unit area (k / d0). Under gravity and static,
-    it equals the weight above the plane per area."""
-    z = np.atleast_1d(np.asarray(z, dtype=float))
-    c = contacts(p, potential, k)
-    zi = p.positions[c.i, 2]
-    zj = zi + c.branch[:, 2]
-    lo, hi = np.minimum(zi, zj), np.maximum(zi, zj)
-    fz = c.force * np.abs(c.normal[:, 2])
-    order = np.argsort(z)
-    zs = z[order]
-    # A contact adds fz to every plane with lo < z < hi: difference array over sorted planes.
-    start = np.searchsorted(zs, lo, side="right")
-    stop = np.searchsorted(zs, hi, side="left")
-    acc = np.zeros(zs.size + 1)
-    np.add.at(acc, start, fz)
-    np.add.at(acc, stop, -fz)
-    out = np.empty(zs.size)
-    out[order] = np.cumsum(acc)[:-1]
-    return out / (p.box[0] * p.box[1])
+    c, inside = result.contacts, in_window(result)
+    keep = inside & ~c.rattlers
+    both = c.backbone & inside[c.i] & inside[c.j]
+    forces = c.force[both]
+    mean = float(forces.mean()) if forces.size else float("nan")
+    return {
+        "z": c.z_backbone[keep],
+        "f": forces / mean if forces.size else forces,
+        "mean_force": mean,
+        "rattler_fraction": float(np.count_nonzero(inside & c.rattlers))
+        / max(1, int(np.count_nonzero(inside))),
+    }
 
 
 def _relax(
@@ -165,125 +94,161 @@ def _relax(
     protocol: str,
     params: dict,
     *,
-    gravity,
+    model: Model,
     damping,
     dt,
     ftol,
     max_steps,
     window,
     bin_width,
-    skin,
-    potential,
-    k,
     progress,
-) -> SedimentResult:
+) -> ProtocolResult:
     top = float(np.max(initial.positions[:, 2] + initial.radii))
     if top - window[1] <= window[0]:
         raise ValueError(f"window={window}: the pile (height {top:.2f} d0) is too thin for it")
     relaxed = quench(
         initial,
+        model=model,
         ftol=ftol,
         max_steps=max_steps,
-        skin=skin,
-        potential=potential,
-        k=k,
         progress=progress,
         damping=damping,
         dt=dt,
-        gravity=gravity,
-        base_z=0.0,
     )
     final = relaxed.packing
+    if np.min(final.positions[:, 2]) < model.base_z:
+        raise ValueError(
+            f"gravity={model.gravity}: the weight pushed particles through the base (lowest "
+            f"centre at z = {np.min(final.positions[:, 2]):.3g}); use a weaker gravity"
+        )
     load = _core.scene_evaluate(
-        final.positions, final.radii, final.box, final.periodic, potential, k, gravity, 0.0
+        final.positions,
+        final.radii,
+        final.box,
+        final.periodic,
+        model.potential,
+        model.k,
+        model.gravity * model.k,
+        model.base_z,
     )
     surface = float(np.max(final.positions[:, 2] + final.radii))
     z_lo, z_hi = window[0], surface - window[1]
+    if z_hi <= z_lo:
+        raise ValueError(
+            f"window={window}: the pile settled to height {surface:.2f} d0, too thin for the "
+            f"depth window (gravity={model.gravity} compacts it; use more layers or a smaller "
+            "window)"
+        )
     area = final.box[0] * final.box[1]
-    # The pile settled into less than the window (checked on the start): no depth average.
-    phi = volume_between(final, z_lo, z_hi) / (area * (z_hi - z_lo)) if z_hi > z_lo else np.nan
+    phi = volume_between(final, z_lo, z_hi) / (area * (z_hi - z_lo))
     zc, prof = phi_profile(final, 0.0, bin_width, surface)
-    c = contacts(final, potential, k)
-    return SedimentResult(
+    c = contacts(final, model.pair)
+    params.update(model_params(model))
+    return ProtocolResult(
         packing=final,
         minimization=relaxed,
         protocol=protocol,
         params=params,
-        jammed=bool(relaxed.converged and c.size > 0),
+        jammed=is_jammed(relaxed, model),
         initial=initial,
-        base_z=0.0,
-        surface_z=surface,
-        window=(z_lo, z_hi),
-        phi=float(phi),
-        profile_z=zc,
-        profile_phi=prof,
-        contacts=c,
-        base_contacts=int(load["base_contacts"]),
-        base_force=float(load["base_force"]),
+        details={
+            "base_z": model.base_z,
+            "surface_z": surface,
+            "window": (z_lo, z_hi),
+            "phi_bulk": float(phi),
+            "profile_z": zc,
+            "profile_phi": prof,
+            "contacts": c,
+            "base_contacts": int(load["base_contacts"]),
+            "base_force": float(load["base_force"]),
+        },
     )
 
 
-def _common(gravity, damping, ftol, max_steps, window, bin_width, seed, potential, k):
-    gravity = real_number(gravity, "gravity", low=0.0, low_open=True)
+def _common(gravity, damping, ftol, max_steps, window, bin_width, seed, model):
+    gravity = real_number(gravity, "gravity", low=0.0, high=MAX_GRAVITY, low_open=True)
     damping = real_number(damping, "damping", low=0.0, low_open=True)
     ftol = real_number(ftol, "ftol", low=0.0, high=1.0, low_open=True, high_open=True)
-    max_steps = integer(max_steps, "max_steps", low=1)
+    max_steps = integer(max_steps, "max_steps", low=1, high=2**62)
     if len(window) != 2:
         raise ValueError(f"window must be (bottom, top) margins in d0, got {window!r}")
     window = tuple(real_number(w, "window", low=0.0) for w in window)
     bin_width = real_number(bin_width, "bin_width", low=0.0, low_open=True)
-    seed = integer(seed, "seed", low=0)
-    potential, k = check_potential(potential, k)
-    return gravity, damping, ftol, max_steps, window, bin_width, seed, potential, k
+    seed = as_seed(seed)
+    model = as_model(model)
+    if model.has_external:
+        raise ValueError("model: give the pair model; the protocol adds gravity and the base")
+    scene = model.replace(gravity=gravity, base_z=0.0)
+    return gravity, damping, ftol, max_steps, window, bin_width, seed, scene
 
 
+def _check_load(gravity: float, layers: float) -> None:
+    # The deepest contacts carry about the weight of the column above them, F ~ layers m g;
+    # an overlap F / (2 k) beyond MAX_OVERLAP is no longer a small-overlap soft-sphere packing.
+    overlap = layers * gravity / 2.0
+    if overlap > MAX_OVERLAP:
+        raise ValueError(
+            f"gravity={gravity}: a column of {layers:.0f} layers would overlap its deepest "
+            f"contacts by ~{overlap:.2g} d0 (> {MAX_OVERLAP}); use gravity <= "
+            f"{2.0 * MAX_OVERLAP / layers:.2g}"
+        )
+
+
+@protocol("sediment")
 def sediment(
     cells=(20, 20, 20),
-    fraction: float = 0.0,
+    fraction: float | None = None,
     *,
+    label: str | None = None,
     gravity: float = DEFAULT_GRAVITY,
-    seed: int = 0,
+    seed=0,
     damping: float = SEDIMENT_DAMPING,
     dt: float | None = None,
     ftol: float = SEDIMENT_FTOL,
     max_steps: int = 1_000_000,
     window=DEFAULT_WINDOW,
     bin_width: float = 0.5,
-    skin: float = DEFAULT_SKIN,
-    potential: str = "harmonic",
-    k: float = 1.0,
+    model: Model | None = None,
     progress=None,
-) -> SedimentResult:
+) -> ProtocolResult:
     """Protocol (iii): fcc at phi_fcc on a flat base, a fraction removed, relaxed under gravity.
 
     Args:
         cells: fcc cells (n_x, n_y, n_z) (int or 3 ints); N = 4 n_x n_y n_z (32,000 for the
             default), [001] layers stacked along z, the lowest layer touching the base z = 0.
-        fraction: delta N / N in [0, 1) removed at random (default_rng(seed), round(f N)).
-        gravity: m g d0 / k > 0.
+        fraction: delta N / N in [0, 1) removed at random (protocols.selection), or
+        label: one of "C1".."C12" instead (default: no removal).
+        gravity: m g d0 / k in (0, MAX_GRAVITY], and small enough that the deepest overlaps
+            stay below MAX_OVERLAP.
         seed: seed of the removal.
-        damping, dt, ftol, max_steps: the damped-MD relaxation (forcehet.dynamics.quench).
+        damping, dt, ftol, max_steps: the damped-MD relaxation (forcehet.relax.quench).
         window: (bottom, top) margins (d0) excluded from the depth-averaged phi.
         bin_width: slab width of the phi(z) profile (d0).
+        model: the pair Model (None: harmonic, k = 1); the protocol adds gravity and the base.
+
+    Returns:
+        ProtocolResult with details base_z, surface_z (top of the pile), window (z_lo, z_hi)
+        and phi_bulk (packing fraction in it), profile_z and profile_phi (slab centres and phi,
+        exact sphere-slab volumes), contacts (particle-particle, forcehet.Contacts),
+        base_contacts and base_force (= the total weight N m g when static).
     """
-    nx, ny, nz = _cells3(cells)
-    fraction = real_number(fraction, "fraction", low=0.0, high=1.0, high_open=True)
-    gravity, damping, ftol, max_steps, window, bin_width, seed, potential, k = _common(
-        gravity, damping, ftol, max_steps, window, bin_width, seed, potential, k
+    nx, ny, nz = cell_counts(cells)
+    fraction, label = _fraction(0.0 if fraction is None and label is None else fraction, label)
+    gravity, damping, ftol, max_steps, window, bin_width, seed, scene = _common(
+        gravity, damping, ftol, max_steps, window, bin_width, seed, model
     )
+    _check_load(gravity, 2 * nz)
     crystal = fcc((nx, ny, nz), phi=PHI_FCC)
-    rng = np.random.default_rng(seed)
-    removed = round(fraction * crystal.n)
-    if removed >= crystal.n:
-        raise ValueError(f"fraction={fraction} removes every particle")
     keep = np.ones(crystal.n, dtype=bool)
-    keep[rng.choice(crystal.n, size=removed, replace=False)] = False
+    keep[select_fraction(crystal.n, fraction, seed)] = False
+    removed = int(crystal.n - np.count_nonzero(keep))
     x = crystal.positions[keep].copy()
     x[:, 2] -= np.min(x[:, 2]) - 0.5  # the lowest layer rests on the base z = 0
     initial = Packing(x, crystal.radii[keep], crystal.box, (True, True, False))
     params = dict(
         cells=(nx, ny, nz),
         fraction=fraction,
+        label=label,
         removed=removed,
         gravity=gravity,
         seed=seed,
@@ -293,46 +258,39 @@ def sediment(
         max_steps=max_steps,
         window=window,
         bin_width=bin_width,
-        skin=skin,
-        potential=potential,
-        k=k,
     )
     return _relax(
         initial,
-        "iii",
+        "sediment",
         params,
-        gravity=gravity,
+        model=scene,
         damping=damping,
         dt=dt,
         ftol=ftol,
         max_steps=max_steps,
         window=window,
         bin_width=bin_width,
-        skin=skin,
-        potential=potential,
-        k=k,
         progress=progress,
     )
 
 
+@protocol("sediment_amorphous")
 def sediment_amorphous(
     n: int = 32_000,
     *,
     width: float = 20 * np.sqrt(2.0),
     phi_initial: float = 0.3,
     gravity: float = DEFAULT_GRAVITY,
-    seed: int = 0,
+    seed=0,
     damping: float = SEDIMENT_DAMPING,
     dt: float | None = None,
     ftol: float = SEDIMENT_FTOL,
     max_steps: int = 2_000_000,
     window=DEFAULT_WINDOW,
     bin_width: float = 0.5,
-    skin: float = DEFAULT_SKIN,
-    potential: str = "harmonic",
-    k: float = 1.0,
+    model: Model | None = None,
     progress=None,
-) -> SedimentResult:
+) -> ProtocolResult:
     """GA: random positions in a dilute column deposited under gravity on the base.
 
     Args:
@@ -345,16 +303,18 @@ def sediment_amorphous(
     n = integer(n, "n", low=1)
     width = real_number(width, "width", low=0.0, low_open=True)
     phi_initial = real_number(phi_initial, "phi_initial", low=0.0, high=0.5, low_open=True)
-    gravity, damping, ftol, max_steps, window, bin_width, seed, potential, k = _common(
-        gravity, damping, ftol, max_steps, window, bin_width, seed, potential, k
+    gravity, damping, ftol, max_steps, window, bin_width, seed, scene = _common(
+        gravity, damping, ftol, max_steps, window, bin_width, seed, model
     )
+    # Settled near random close packing, the column is about n / (0.64 width^2) d0 high.
+    _check_load(gravity, n * np.pi / 6.0 / (0.64 * width * width))
     height = n * np.pi / 6.0 / (phi_initial * width * width)
     rng = np.random.default_rng(seed)
     x = rng.uniform(0.0, 1.0, size=(n, 3)) * np.array([width, width, height])
     box = np.array([width, width, height])
     loose = Packing(x, np.full(n, 0.5), box, (True, True, False))
     # Remove the overlaps of the random start at zero gravity (E -> 0 well below jamming).
-    spread = minimize(loose, ftol=0.5, force_tol=1e-12, skin=skin, potential=potential, k=k)
+    spread = minimize(loose, ftol=0.5, force_tol=1e-12, model=scene.pair)
     x = spread.packing.positions.copy()
     x[:, 2] -= np.min(x[:, 2]) - 0.5
     initial = loose.with_positions(x)
@@ -370,23 +330,17 @@ def sediment_amorphous(
         max_steps=max_steps,
         window=window,
         bin_width=bin_width,
-        skin=skin,
-        potential=potential,
-        k=k,
     )
     return _relax(
         initial,
-        "GA",
+        "sediment_amorphous",
         params,
-        gravity=gravity,
+        model=scene,
         damping=damping,
         dt=dt,
         ftol=ftol,
         max_steps=max_steps,
         window=window,
         bin_width=bin_width,
-        skin=skin,
-        potential=potential,
-        k=k,
         progress=progress,
     )

@@ -2,7 +2,7 @@
 damped quenches), each one call into the core, all returning a MinimizeResult or MdRun."""
 
 from forcehet.relax.md import MdRun, quench, run_md
-from forcehet.relax.minimizers import DEFAULT_FTOL, DEFAULT_SKIN, minimize
+from forcehet.relax.minimizers import DEFAULT_FTOL, minimize
 from forcehet.relax.result import MinimizeResult
 
 __all__ = [

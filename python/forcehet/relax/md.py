@@ -1,8 +1,11 @@
 """Molecular dynamics: NVE, damped quenches to T = 0 and a seeded Langevin bath, each one
 call into the core (cpp/include/forcehet/integrate.hpp), GIL released.
 
-Units (physics.md): m = 1, k = 1, d0 = 1, so times are in sqrt(m / k), temperatures in
-k d0^2 (k_B = 1), gravity (an acceleration) in k d0 / m.
+Units (physics.md): m = 1, d0 = 1 and the model's k set the scales, so that a run is the same
+for every k: times and time steps are in sqrt(m / k), damping rates in sqrt(k / m),
+temperatures and kinetic energies in k d0^2 (k_B = 1), velocities in d0 sqrt(k / m), and the
+model's gravity is the dimensionless m g d0 / k. The conversion to the core's absolute units
+happens here, once.
 
 Time step: the contact stiffness kappa = V'' (2 k for the harmonic potential) sets it.
 ``default_dt`` is 0.1 sqrt(2 m / kappa) (0.1 for k = 1). Steps at or above the stability
@@ -23,9 +26,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from forcehet import _core
-from forcehet._validate import integer, real_array, real_number
-from forcehet.relax.result import DEFAULT_FTOL, MinimizeResult, make_result
-from forcehet.system.model import DEFAULT_SKIN, check_potential
+from forcehet._validate import as_seed, integer, real_array, real_number
+from forcehet.relax.result import (
+    DEFAULT_FTOL,
+    MinimizeResult,
+    make_result,
+    model_params,
+    progress_callback,
+)
+from forcehet.system.model import Model, as_model
 from forcehet.system.packing import Packing
 
 #: Viscous damping of the quench (1 / time). Weakly disordered packings relax fastest with
@@ -36,17 +45,18 @@ from forcehet.system.packing import Packing
 DEFAULT_DAMPING = 0.3
 
 
-def stability_limit(potential: str = "harmonic", k: float = 1.0) -> float:
-    """The largest time step accepted, 2 / sqrt(2 kappa z_max / m), z_max = 12."""
-    potential, k = check_potential(potential, k)
-    return float(_core.md_stability_limit(potential, k))
+def stability_limit(model: Model | None = None) -> float:
+    """The largest time step accepted, 2 / sqrt(2 kappa z_max / m), z_max = 12, in units of
+    sqrt(m / k) (0.289 for the harmonic potential)."""
+    model = as_model(model)
+    return float(_core.md_stability_limit(model.potential, model.k)) * np.sqrt(model.k)
 
 
-def default_dt(potential: str = "harmonic", k: float = 1.0) -> float:
+def default_dt(model: Model | None = None) -> float:
     """0.1 sqrt(2 m / kappa): 0.1 sqrt(m / k) for the harmonic potential (about 0.35 of the
     stability limit; omega_max dt <= 0.4 in fcc)."""
     # stability_limit = 2 / sqrt(24 kappa), so 0.1 sqrt(2 / kappa) = 0.05 sqrt(48) * limit
-    return stability_limit(potential, k) * 0.05 * np.sqrt(48.0)
+    return stability_limit(model) * 0.05 * np.sqrt(48.0)
 
 
 def maxwell_boltzmann(n: int, temperature: float, seed: int) -> np.ndarray:
@@ -109,69 +119,55 @@ def _md_params(
     ke_tol,
     progress_every,
     record_every,
-    potential,
-    k,
+    model: Model,
 ):
-    """Validated core MdParams; every error names the parameter."""
-    limit = stability_limit(potential, k)
+    """Validated core MdParams in the core's absolute units (the arguments are in the
+    model's units, module docstring); every error names the parameter."""
+    limit = stability_limit(model)
     par = _core.MdParams()
-    dt = default_dt(potential, k) if dt is None else dt
-    par.dt = real_number(dt, "dt", low=0.0, high=limit, low_open=True, high_open=True)
-    par.damping = real_number(damping, "damping", low=0.0)
-    par.temperature = real_number(temperature, "temperature", low=0.0)
+    dt = default_dt(model) if dt is None else dt
+    time_unit = 1.0 / np.sqrt(model.k)
+    par.dt = real_number(dt, "dt", low=0.0, high=limit, low_open=True, high_open=True) * time_unit
+    par.damping = real_number(damping, "damping", low=0.0) / time_unit
+    par.temperature = real_number(temperature, "temperature", low=0.0) * model.k
     if par.temperature > 0 and par.damping == 0:
         raise ValueError("temperature > 0 needs damping > 0 (the Langevin friction)")
     par.seed = integer(seed, "seed", low=0, high=2**64 - 1)
-    par.max_steps = integer(max_steps, "max_steps", low=0)
+    par.max_steps = integer(max_steps, "max_steps", low=0, high=2**62)
     par.stop_when_static = bool(stop_when_static)
     par.ftol = real_number(ftol, "ftol", low=0.0, high=1.0, low_open=True, high_open=True)
     par.force_tol = real_number(force_tol, "force_tol", low=0.0)
-    par.ke_tol = 0.0 if ke_tol is None else real_number(ke_tol, "ke_tol", low=0.0, low_open=True)
+    par.ke_tol = (
+        0.0 if ke_tol is None else real_number(ke_tol, "ke_tol", low=0.0, low_open=True) * model.k
+    )
     par.progress_every = integer(progress_every, "progress_every", low=1)
     par.record_every = integer(record_every, "record_every", low=0)
     return par
 
 
-def _check_scene(p: Packing, gravity, base_z):
-    gravity = real_number(gravity, "gravity", low=0.0)
-    if base_z is not None:
-        base_z = real_number(base_z, "base_z")
-    if gravity > 0 and base_z is None:
-        raise ValueError("gravity > 0 needs a base: give base_z (the packing would fall forever)")
-    if (gravity > 0 or base_z is not None) and p.periodic[2]:
-        raise ValueError("gravity and base_z need z open: Packing periodic=(True, True, False)")
-    return gravity, base_z
-
-
-def md_raw(
-    p: Packing,
-    velocities,
-    par,
-    *,
-    gravity=0.0,
-    base_z=None,
-    skin=DEFAULT_SKIN,
-    potential="harmonic",
-    k=1.0,
-    progress=None,
-) -> dict:
-    """The core's result dict of one MD run (for the modules of this package)."""
-    v = np.zeros((p.n, 3)) if velocities is None else real_array(velocities, "velocities", (p.n, 3))
-    gravity, base_z = _check_scene(p, gravity, base_z)
-    skin = real_number(skin, "skin", low=0.0)
+def md_raw(p: Packing, velocities, par, model: Model, progress=None) -> dict:
+    """The core's result dict of one MD run (velocities in the model's units, module
+    docstring; the dict's are the core's absolute ones)."""
+    model.check_packing(p.periodic)
+    v_unit = np.sqrt(model.k)
+    v = (
+        np.zeros((p.n, 3))
+        if velocities is None
+        else real_array(velocities, "velocities", (p.n, 3)) * v_unit
+    )
     return _core.md_run(
         p.positions,
         v,
         p.radii,
         p.box,
         p.periodic,
-        potential,
-        k,
+        model.potential,
+        model.k,
         par,
-        gravity,
-        base_z,
-        skin,
-        progress,
+        model.gravity * model.k,
+        model.base_z,
+        model.skin,
+        progress_callback(progress, "md"),
     )
 
 
@@ -179,17 +175,13 @@ def run_md(
     p: Packing,
     steps: int,
     *,
+    model: Model | None = None,
     dt: float | None = None,
     damping: float = 0.0,
     temperature: float = 0.0,
-    seed: int = 0,
+    seed=0,
     velocities=None,
-    gravity: float = 0.0,
-    base_z: float | None = None,
     record_every: int = 0,
-    skin: float = DEFAULT_SKIN,
-    potential: str = "harmonic",
-    k: float = 1.0,
     progress=None,
     progress_every: int = 1000,
 ) -> MdRun:
@@ -198,23 +190,24 @@ def run_md(
     Args:
         p: start configuration (not modified).
         steps: number of steps >= 0.
-        dt: time step in (0, stability_limit) (sqrt(m / k)); None: default_dt.
-        damping: gamma >= 0 (1 / time), friction of the bath or viscous damping.
+        model: the Model (potential, k, skin, and gravity with a base for sedimentation:
+            those need a packing with z open); None: the study's harmonic spheres.
+        dt: time step in (0, stability_limit(model)) (sqrt(m / k)); None: default_dt.
+        damping: gamma >= 0 (sqrt(k / m)), friction of the bath or viscous damping.
         temperature: Langevin T >= 0 (k d0^2, k_B = 1); T > 0 needs damping > 0.
-        seed: seed of the Langevin noise (>= 0): same seed, same trajectory.
-        velocities: (N, 3) initial velocities; None: at rest.
-        gravity: g >= 0 along -z (k d0 / m); needs base_z and z open.
-        base_z: height of a flat frictionless harmonic base (particles' own k and radius).
+        seed: seed of the Langevin noise (an int >= 0, a SeedSequence or a Generator, stored
+            as the int it gives): same seed, same trajectory.
+        velocities: (N, 3) initial velocities (d0 sqrt(k / m)); None: at rest.
         record_every: record energy and kinetic energy every so many steps (0: never).
-        skin, potential, k: neighbour-list skin and pair potential.
-        progress: callable(dict) every progress_every steps; return False to stop.
+        progress: True (log progress), or a callable(dict) every progress_every steps
+            that may return False to stop.
     """
-    potential, k = check_potential(potential, k)
+    model = as_model(model)
     par = _md_params(
         dt=dt,
         damping=damping,
         temperature=temperature,
-        seed=seed,
+        seed=as_seed(seed),
         max_steps=steps,
         stop_when_static=False,
         ftol=DEFAULT_FTOL,
@@ -222,48 +215,34 @@ def run_md(
         ke_tol=None,
         progress_every=progress_every,
         record_every=record_every,
-        potential=potential,
-        k=k,
+        model=model,
     )
-    raw = md_raw(
-        p,
-        velocities,
-        par,
-        gravity=gravity,
-        base_z=base_z,
-        skin=skin,
-        potential=potential,
-        k=k,
-        progress=progress,
-    )
+    raw = md_raw(p, velocities, par, model, progress)
+    time_unit = 1.0 / np.sqrt(model.k)
     params = dict(
         steps=par.max_steps,
-        dt=par.dt,
-        damping=par.damping,
-        temperature=par.temperature,
+        dt=par.dt / time_unit,
+        damping=par.damping * time_unit,
+        temperature=par.temperature / model.k,
         seed=par.seed,
-        gravity=float(gravity),
-        base_z=base_z,
         record_every=par.record_every,
-        skin=skin,
-        potential=potential,
-        k=k,
+        **model_params(model),
     )
-    return _md_run_result(p, raw, par, params)
+    return _md_run_result(p, raw, params, model)
 
 
-def _md_run_result(p: Packing, raw: dict, par, params: dict) -> MdRun:
+def _md_run_result(p: Packing, raw: dict, params: dict, model: Model) -> MdRun:
     step = np.asarray(raw["trace_step"], dtype=np.int64)
     trace = {
         "step": step,
-        "time": step * par.dt,
+        "time": step * params["dt"],
         "energy": np.asarray(raw["trace_energy"]),
         "kinetic": np.asarray(raw["trace_kinetic"]),
     }
     kin = float(raw["kinetic"])
     return MdRun(
         packing=p.with_positions(raw["positions"]),
-        velocities=raw["velocities"],
+        velocities=np.asarray(raw["velocities"]) / np.sqrt(model.k),
         energy=float(raw["energy"]),
         kinetic=kin,
         kinetic_temperature=2.0 * kin / (3.0 * p.n),
@@ -284,33 +263,29 @@ def _md_run_result(p: Packing, raw: dict, par, params: dict) -> MdRun:
 def quench(
     p: Packing,
     *,
+    model: Model | None = None,
     ftol: float = DEFAULT_FTOL,
     max_steps: int = 1_000_000,
     force_tol: float = 0.0,
-    skin: float = DEFAULT_SKIN,
-    potential: str = "harmonic",
-    k: float = 1.0,
     progress=None,
+    progress_every: int = 1000,
     damping: float = DEFAULT_DAMPING,
     dt: float | None = None,
     ke_tol: float | None = None,
     velocities=None,
-    gravity: float = 0.0,
-    base_z: float | None = None,
-    progress_every: int = 1000,
     **unknown,
 ) -> MinimizeResult:
     """Quenched (viscously damped) MD to T = 0, until the static criterion holds.
 
     This is ``forcehet.minimize(p, method="md", ...)``. The arguments shared with the
-    minimisers mean the same; the others:
+    minimisers mean the same; the others (in the model's units, module docstring):
 
     Args:
-        damping: gamma > 0 (1 / time), viscous force -gamma m v.
+        model: as in run_md; gravity and a base make this a sedimentation.
+        damping: gamma > 0 (sqrt(k / m)), viscous force -gamma m v.
         dt: time step (None: default_dt).
         ke_tol: static needs K / N <= ke_tol (k d0^2); None: F_tol^2 / k.
         velocities: (N, 3) initial velocities (None: at rest).
-        gravity, base_z: external terms (see run_md), for sedimentation.
 
     Returns:
         MinimizeResult with method "md", stopped_by "static" when converged (else
@@ -319,7 +294,7 @@ def quench(
     """
     if unknown:
         raise ValueError(f"unknown options for method 'md': {sorted(unknown)}")
-    potential, k = check_potential(potential, k)
+    model = as_model(model)
     damping = real_number(damping, "damping", low=0.0, low_open=True)
     par = _md_params(
         dt=dt,
@@ -333,38 +308,27 @@ def quench(
         ke_tol=ke_tol,
         progress_every=progress_every,
         record_every=0,
-        potential=potential,
-        k=k,
+        model=model,
     )
     if par.max_steps < 1:
         raise ValueError("max_steps must be in [1, inf]")
     t0 = time.perf_counter()
-    raw = md_raw(
-        p,
-        velocities,
-        par,
-        gravity=gravity,
-        base_z=base_z,
-        skin=skin,
-        potential=potential,
-        k=k,
-        progress=progress,
-    )
+    raw = md_raw(p, velocities, par, model, progress)
+    time_unit = 1.0 / np.sqrt(model.k)
     extra = {
         "python_wall_time": time.perf_counter() - t0,
-        "damping": par.damping,
-        "dt": par.dt,
+        "damping": par.damping * time_unit,
+        "dt": par.dt / time_unit,
         "kinetic": float(raw["kinetic"]),
         "ke_tol": ke_tol,
-        "gravity": float(gravity),
-        "base_z": base_z,
+        "gravity": model.gravity,
+        "base_z": model.base_z,
     }
     return make_result(
         p,
         raw,
         method="md",
-        potential=potential,
-        k=k,
+        model=model.pair,
         ftol=par.ftol,
         force_tol=par.force_tol,
         max_steps=par.max_steps,

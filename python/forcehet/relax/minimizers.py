@@ -11,16 +11,17 @@ from __future__ import annotations
 import time
 
 from forcehet import _core
-from forcehet._validate import choice, real_number
+from forcehet._validate import choice
 from forcehet.relax.md import quench
 from forcehet.relax.result import (
     DEFAULT_FTOL,
     MinimizeResult,
     core_params,
     make_result,
+    progress_callback,
     stop_criteria,
 )
-from forcehet.system.model import DEFAULT_SKIN, check_potential
+from forcehet.system.model import Model, as_model
 from forcehet.system.packing import Packing
 
 METHODS = ("fire", "cg", "lbfgs", "md")
@@ -32,10 +33,8 @@ def minimize(
     ftol: float = DEFAULT_FTOL,
     max_steps: int = 1_000_000,
     *,
+    model: Model | None = None,
     force_tol: float = 0.0,
-    skin: float = DEFAULT_SKIN,
-    potential: str = "harmonic",
-    k: float = 1.0,
     fire=None,
     cg=None,
     lbfgs=None,
@@ -49,39 +48,43 @@ def minimize(
         p: the packing to relax (not modified).
         method: "fire" (FIRE 2.0), "cg" (Polak-Ribiere conjugate gradient), "lbfgs"
             (limited-memory BFGS, cpp/include/forcehet/lbfgs.hpp) or "md"
-            (quenched, damped molecular dynamics; see forcehet.dynamics.quench).
+            (quenched, damped molecular dynamics; see forcehet.relax.quench).
         ftol: relative force tolerance in (0, 1): stop at max_i |F_i| <= ftol <F>.
-        max_steps: iteration limit >= 1; reaching it warns ConvergenceWarning.
-        force_tol: absolute tolerance (k d0); when > 0 it replaces the relative test.
-        skin: neighbour-list skin >= 0 (d0).
-        potential, k: pair potential name and stiffness.
+        max_steps: iteration limit in [1, 2^62]; reaching it warns ConvergenceWarning.
+        model: the Model (potential, k, skin); None: the study's harmonic spheres. Gravity
+            and a base are MD terms: only method "md" accepts them.
+        force_tol: absolute force tolerance (the forces' units); when > 0 it replaces the
+            relative test.
         fire, cg, lbfgs: parameter overrides (dict or _core.FireParams / _core.CgParams /
-            _core.LbfgsParams).
-        progress: optional callable(dict) called every progress_every steps; return False
-            to stop (the result then says "interrupted").
+            _core.LbfgsParams); FIRE's times are in units of sqrt(m / k).
+        progress: True (log records), or a callable(dict) called every progress_every
+            steps; return False to stop (the result then says "interrupted").
 
     Returns:
         MinimizeResult.
+
+    >>> import forcehet as fh
+    >>> r = fh.minimize(fh.fcc(2).subset(slice(1, None)), method="cg")
+    >>> r.converged, r.stopped_by
+    (True, 'force')
     """
     method = choice(method, "method", METHODS)
-    potential, k = check_potential(potential, k)
+    model = as_model(model)
     if method == "md":
         return quench(
             p,
+            model=model,
             ftol=ftol,
             max_steps=max_steps,
             force_tol=force_tol,
-            skin=skin,
-            potential=potential,
-            k=k,
             progress=progress,
             progress_every=progress_every,
             **md_options,
         )
     if md_options:
         raise ValueError(f"unknown options for method {method!r}: {sorted(md_options)}")
+    model.require_pair_only(f"minimize(method={method!r})")
     stop = stop_criteria(ftol, force_tol, max_steps, progress_every)
-    skin = real_number(skin, "skin", low=0.0)
     fp = core_params(_core.FireParams, fire, "fire")
     cp = core_params(_core.CgParams, cg, "cg")
     lp = core_params(_core.LbfgsParams, lbfgs, "lbfgs")
@@ -92,13 +95,13 @@ def minimize(
         p.box,
         p.periodic,
         method,
-        potential,
-        k,
+        model.potential,
+        model.k,
         stop,
-        skin,
+        model.skin,
         fp,
         cp,
-        progress,
+        progress_callback(progress, method),
         lp,
     )
     extra = {"python_wall_time": time.perf_counter() - t0}
@@ -106,8 +109,7 @@ def minimize(
         p,
         raw,
         method=method,
-        potential=potential,
-        k=k,
+        model=model,
         ftol=stop.ftol,
         force_tol=stop.force_tol,
         max_steps=stop.max_steps,

@@ -3,6 +3,7 @@ result dict, shared by every relaxation method."""
 
 from __future__ import annotations
 
+import logging
 import warnings
 from dataclasses import dataclass, field
 
@@ -12,7 +13,11 @@ from forcehet import _core
 from forcehet._validate import integer, real_number
 from forcehet.errors import ConvergenceWarning
 from forcehet.system.contact_network import contacts
+from forcehet.system.evaluation import pressure_from_stress, stress_from_virial
+from forcehet.system.model import Model
 from forcehet.system.packing import Packing
+
+log = logging.getLogger("forcehet.relax")
 
 #: Relative force tolerance: max net force <= 1e-10 of the mean contact force. At phi = 0.742
 #: this is about 1e-13 k d0, where the contact set and P(f) no longer change.
@@ -56,6 +61,13 @@ class MinimizeResult:
     max_steps: int
     extra: dict = field(default_factory=dict)
 
+    def __repr__(self) -> str:
+        return (
+            f"MinimizeResult(method={self.method!r}, stopped_by={self.stopped_by!r}, "
+            f"steps={self.steps}, energy={self.energy:.12g}, max_force={self.max_force:.3e}, "
+            f"pressure={self.pressure:.6g}, n={self.packing.n})"
+        )
+
     def summary(self) -> dict:
         """Scalars of the result (everything but the packing and arrays), for storage."""
         skip = ("packing", "stress", "extra")
@@ -85,7 +97,7 @@ def stop_criteria(
     stop = _core.StopCriteria()
     stop.ftol = real_number(ftol, "ftol", low=0.0, high=1.0, low_open=True, high_open=True)
     stop.force_tol = real_number(force_tol, "force_tol", low=0.0)
-    stop.max_steps = integer(max_steps, "max_steps", low=1)
+    stop.max_steps = integer(max_steps, "max_steps", low=1, high=2**62)
     stop.progress_every = integer(progress_every, "progress_every", low=1)
     return stop
 
@@ -95,8 +107,7 @@ def make_result(
     raw: dict,
     *,
     method: str,
-    potential: str,
-    k: float,
+    model: Model,
     ftol: float,
     force_tol: float,
     max_steps: int,
@@ -104,8 +115,8 @@ def make_result(
 ) -> MinimizeResult:
     """MinimizeResult from the core's result dict; warns when it did not converge."""
     final = p.with_positions(raw["positions"])
-    c = contacts(final, potential, k)
-    stress = np.asarray(raw["virial"]) / p.volume
+    c = contacts(final, model.pair)
+    stress = stress_from_virial(raw["virial"], p.volume)
     result = MinimizeResult(
         packing=final,
         converged=bool(raw["converged"]),
@@ -116,7 +127,7 @@ def make_result(
         energy=float(raw["energy"]),
         max_force=float(raw["max_force"]),
         mean_contact_force=float(raw["mean_contact_force"]),
-        pressure=float(np.trace(stress) / 3.0),
+        pressure=pressure_from_stress(stress),
         stress=stress,
         contacts=int(raw["contacts"]),
         small_overlaps=c.small_overlaps(),
@@ -127,6 +138,16 @@ def make_result(
         max_steps=max_steps,
         extra=dict(extra or {}),
     )
+    log.info(
+        "%s: %s after %d steps (%d evaluations), max force %.3e, energy %.12g, %.3f s",
+        method,
+        result.stopped_by,
+        result.steps,
+        result.evaluations,
+        result.max_force,
+        result.energy,
+        result.wall_time,
+    )
     if not result.converged:
         warnings.warn(
             f"{method} stopped by {result.stopped_by} after {result.steps} steps with max force "
@@ -135,3 +156,43 @@ def make_result(
             stacklevel=3,
         )
     return result
+
+
+def model_params(model: Model) -> dict:
+    """The model as plain values, for a result's params (storable, and enough to rebuild it
+    with Model(**params))."""
+    return {
+        "potential": model.potential,
+        "k": model.k,
+        "skin": model.skin,
+        "gravity": model.gravity,
+        "base_z": model.base_z,
+    }
+
+
+def _log_progress(what: str):
+    def report(info: dict) -> None:
+        shown = ", ".join(
+            f"{key} {value:.6g}"
+            for key, value in sorted(info.items())
+            if isinstance(value, (int, float))
+        )
+        log.info("%s: %s", what, shown)
+
+    return report
+
+
+def progress_callback(progress, what: str):
+    """The core's progress hook from a user's `progress`: None or False (none), True (a log
+    record at INFO on the "forcehet.relax" logger every progress_every steps) or a callable
+    taking a dict (which may return False to stop the run)."""
+    if progress is None or progress is False:
+        return None
+    if progress is True:
+        return _log_progress(what)
+    if not callable(progress):
+        raise TypeError(
+            f"progress must be None, a bool or a callable taking a dict, got "
+            f"{type(progress).__name__}"
+        )
+    return progress

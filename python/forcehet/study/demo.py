@@ -5,26 +5,22 @@ from __future__ import annotations
 
 import numpy as np
 
-from forcehet.relax.minimizers import minimize
+from forcehet.protocols import vacancies
 from forcehet.system.contact_network import contacts
-from forcehet.system.lattice import fcc
 
 
 def demo(cells: int = 6, fraction: float = 0.03, seed: int = 0, method: str = "fire") -> dict:
-    """Protocol (i) in miniature: remove round(fraction N) particles (seeded), compress back
-    to phi = 0.742, minimise; return the key numbers as a dict."""
-    crystal = fcc(cells)
-    rng = np.random.default_rng(seed)
-    keep = np.ones(crystal.n, bool)
-    keep[rng.choice(crystal.n, round(fraction * crystal.n), replace=False)] = False
-    start = crystal.subset(keep).with_phi(0.742)
-    result = minimize(start, method)
+    """Protocol (i) in miniature (forcehet.protocols.vacancies): remove a seeded random
+    fraction of an fcc crystal, compress back to phi = 0.742, minimise; the key numbers as a
+    dict."""
+    made = vacancies(cells, fraction, seed=seed, method=method)
+    result = made.minimization
     c = contacts(result.packing)
     f = c.force[c.backbone]
     f = f / f.mean()
     return {
         "n": result.packing.n,
-        "removed": crystal.n - start.n,
+        "removed": made.params["n_removed"],
         "seed": seed,
         "method": method,
         "converged": result.converged,

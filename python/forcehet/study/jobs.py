@@ -11,9 +11,11 @@ import time
 
 import numpy as np
 
-from forcehet.protocols.labels import LABELS
+from forcehet.protocols import PROTOCOLS
 from forcehet.study.plan import Job
+from forcehet.system import energy, fcc, pressure
 from forcehet.system.contact_network import contacts as find_contacts
+from forcehet.vibrations.relative import fcc_frequencies
 
 
 def _measure(packing, params: dict, skip_modes: bool = False) -> tuple:
@@ -26,7 +28,7 @@ def _measure(packing, params: dict, skip_modes: bool = False) -> tuple:
     if k > 0 and not skip_modes:
         from forcehet.vibrations.normal_modes import modes
 
-        m = modes(packing, k=min(k, 3 * (packing.n - c.n_rattlers) - 4))
+        m = modes(packing, min(k, 3 * (packing.n - c.n_rattlers) - 4))
         obs["omega"] = np.asarray(m.frequencies)
         obs["omega_min"] = float(m.frequencies[0])
         obs["participation_ratio"] = np.asarray(m.participation_ratio)
@@ -37,63 +39,44 @@ def _protocol_kwargs(params: dict) -> dict:
     return {k: v for k, v in params.items() if k != "modes_k"}
 
 
+def _fcc_reference(job: Job):
+    """The perfect crystal: its spectrum is known exactly (Lanczos may miss copies of its
+    highly degenerate modes), so D(omega) of the reference comes from the dispersion."""
+    cells = job.params["cells"]
+    p = fcc(cells)
+    omega = fcc_frequencies(p.phi, cells)[: max(1, int(job.params.get("modes_k", 0)))]
+    extra = {"omega": omega, "omega_min": float(omega[0])}
+    return p, {"energy": energy(p), "pressure": pressure(p), "converged": True}, extra
+
+
+#: Jobs that are not protocols (kind -> maker); every other kind is a registered protocol.
+REFERENCE_KINDS = {"fcc": _fcc_reference}
+
+
+def _storable(value):
+    """A detail of a protocol as an observable (number or array), or None if it is not one."""
+    if isinstance(value, (bool, np.bool_)):
+        return None
+    if isinstance(value, (int, float, np.integer, np.floating)):
+        return value
+    if isinstance(value, np.ndarray) and value.dtype.kind in "iuf":
+        return value
+    if isinstance(value, tuple) and value and all(isinstance(v, (int, float)) for v in value):
+        return np.asarray(value, dtype=float)
+    return None
+
+
 def _make(job: Job):
-    """The configuration of a job and its relaxation summary."""
-    kind, kw = job.kind, _protocol_kwargs(job.params)
-    if kind == "fcc":
-        from forcehet.system.evaluation import energy, pressure
-        from forcehet.system.lattice import fcc
-        from forcehet.vibrations.relative import fcc_frequencies
-
-        p = fcc(kw["cells"])
-        # The crystal's spectrum is known exactly: Lanczos may miss copies of its highly
-        # degenerate modes, so D(omega) of the reference comes from the dispersion relation.
-        omega = fcc_frequencies(p.phi, kw["cells"])[: max(1, int(job.params.get("modes_k", 0)))]
-        extra = {"omega": omega, "omega_min": float(omega[0])}
-        return p, {"energy": energy(p), "pressure": pressure(p), "converged": True}, extra
-    if kind in ("vacancies", "bidisperse", "amorphous"):
-        from forcehet.protocols import crystal as protocols
-
-        r = getattr(protocols, kind)(**kw)
-        return r.packing, r.minimization.summary(), {"jammed": bool(r.jammed), **r.params}
-    if kind in ("sediment", "sediment_amorphous"):
-        from forcehet.protocols import sedimentation as sediment
-
-        if kind == "sediment":
-            label = kw.pop("label", None)
-            if label is not None:
-                kw["fraction"] = LABELS[label]
-            r = sediment.sediment(**kw)
-        else:
-            cells = kw.pop("cells")
-            # the same lateral box as the crystal of protocol (iii) and as many spheres
-            kw.setdefault("n", 4 * int(np.prod(cells)))
-            kw.setdefault("width", cells[0] * np.sqrt(2.0))
-            r = sediment.sediment_amorphous(**kw)
-        extra = {
-            **r.params,
-            "jammed": bool(r.jammed),
-            "phi_bulk": float(r.phi),
-            "window": np.asarray(r.window, float),
-            "base_z": float(r.base_z),
-            "surface_z": float(r.surface_z),
-            "profile_z": np.asarray(r.profile_z),
-            "profile_phi": np.asarray(r.profile_phi),
-            "base_force": float(r.base_force),
-        }
-        return r.packing, r.minimization.summary(), extra
-    if kind in ("glass", "melted_crystal"):
-        from forcehet.protocols import heat_quench as glass
-
-        r = getattr(glass, kind)(**kw)
-        extra = {
-            **r.params,
-            "jammed": bool(r.jammed),
-            "order_final": float(r.order_final),
-            "order_hot": float(r.order_hot),
-        }
-        return r.packing, r.minimization.summary(), extra
-    raise ValueError(f"unknown job kind {kind!r}")
+    """The configuration of a job, its relaxation summary and what else it measured."""
+    if job.kind in REFERENCE_KINDS:
+        return REFERENCE_KINDS[job.kind](job)
+    if job.kind not in PROTOCOLS:
+        raise ValueError(f"job kind must be one of {sorted([*REFERENCE_KINDS, *PROTOCOLS])}")
+    r = PROTOCOLS[job.kind](**_protocol_kwargs(job.params))
+    details = {k: _storable(v) for k, v in r.details.items()}
+    extra = {**r.params, "jammed": bool(r.jammed)}
+    extra.update({k: v for k, v in details.items() if v is not None})
+    return r.packing, r.minimization.summary(), extra
 
 
 def run_job(job: Job) -> dict:

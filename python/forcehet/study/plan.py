@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from forcehet.protocols.labels import LABELS
 
 SCALES = ("tiny", "quick", "paper")
@@ -150,7 +152,12 @@ def jobs(s: Scale) -> list:
             Job(
                 f"iii/GA/seed{seed}",
                 "sediment_amorphous",
-                {"cells": s.sediment_cells, "seed": seed},
+                # the same lateral box as the crystal of protocol (iii), as many spheres
+                {
+                    "n": 4 * int(np.prod(s.sediment_cells)),
+                    "width": s.sediment_cells[0] * np.sqrt(2.0),
+                    "seed": seed,
+                },
             )
         )
     out.append(Job("fig8/glass/seed0", "glass", {"n": s.glass_n, "seed": 0}))

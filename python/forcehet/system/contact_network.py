@@ -9,7 +9,7 @@ import numpy as np
 
 from forcehet import _core
 from forcehet._validate import integer
-from forcehet.system.model import check_potential
+from forcehet.system.model import Model, as_model
 from forcehet.system.packing import Packing
 
 #: 3D frictionless: a particle needs d + 1 = 4 contacts to be mechanically stable.
@@ -70,19 +70,31 @@ class Contacts:
         n_nr = self.n - self.n_rattlers
         return 2.0 * np.count_nonzero(self.backbone) / n_nr if n_nr else 0.0
 
+    def __repr__(self) -> str:
+        return (
+            f"Contacts(n={self.n}, contacts={self.size}, z_mean={self.z_mean:.6g}, "
+            f"rattlers={self.n_rattlers})"
+        )
+
     def small_overlaps(self, relative: float = 1e-8) -> int:
         """Contacts whose overlap is below relative * d_ij: many of them mean the contact set
         is not converged (physics.md)."""
         return int(np.count_nonzero(self.overlap < relative * self.contact_distance))
 
 
-def contacts(
-    p: Packing, potential: str = "harmonic", k: float = 1.0, min_contacts: int = MIN_CONTACTS
-) -> Contacts:
-    """The contact network of p with rattlers removed iteratively (fewer than min_contacts)."""
-    potential, k = check_potential(potential, k)
+def contacts(p: Packing, model: Model | None = None, min_contacts: int = MIN_CONTACTS) -> Contacts:
+    """The contact network of p with rattlers removed iteratively (fewer than min_contacts).
+
+    Contacts are particle pairs (with their periodic image) at r < d_ij; contacts with a
+    base are not included (they are not pairs).
+
+    >>> import forcehet as fh
+    >>> fh.contacts(fh.fcc(2, phi=0.742))
+    Contacts(n=32, contacts=192, z_mean=12, rattlers=0)
+    """
+    model = as_model(model)
     min_contacts = integer(min_contacts, "min_contacts", low=0)
-    c = _core.contacts(p.positions, p.radii, p.box, p.periodic, potential, k)
+    c = _core.contacts(p.positions, p.radii, p.box, p.periodic, model.potential, model.k)
     z = _core.coordination(c["i"], c["j"], p.n)
     rattlers = _core.rattlers(c["i"], c["j"], p.n, min_contacts)
     return Contacts(n=p.n, z=z, rattlers=rattlers, min_contacts=min_contacts, **c)

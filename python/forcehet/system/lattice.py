@@ -13,7 +13,8 @@ PHI_FCC = np.sqrt(2.0) * np.pi / 6.0
 _FCC_BASIS = np.array([[0.0, 0.0, 0.0], [0.5, 0.5, 0.0], [0.5, 0.0, 0.5], [0.0, 0.5, 0.5]])
 
 
-def _cells3(cells) -> tuple:
+def cell_counts(cells) -> tuple:
+    """(n_x, n_y, n_z) fcc cell counts >= 1 from one integer or three."""
     if np.ndim(cells) == 0:
         c = integer(cells, "cells", low=1)
         return (c, c, c)
@@ -34,7 +35,7 @@ def fcc(cells=1, phi: float = 0.742, diameter: float = 1.0) -> Packing:
     Returns:
         Packing with positions offset by a quarter cell, so none sits on a box face.
     """
-    nx, ny, nz = _cells3(cells)
+    nx, ny, nz = cell_counts(cells)
     phi = real_number(phi, "phi", low=0.0, high=1.0, low_open=True, high_open=True)
     d = real_number(diameter, "diameter", low=0.0, low_open=True)
     a_nn = d * (PHI_FCC / phi) ** (1.0 / 3.0)  # nearest-neighbour distance

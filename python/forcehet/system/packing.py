@@ -15,6 +15,23 @@ def _frozen(a: np.ndarray) -> np.ndarray:
     return a
 
 
+def _box_lengths(box) -> np.ndarray:
+    """(3,) box lengths from three lengths, one length or a diagonal 3x3 cell matrix."""
+    arr = np.asarray(box)
+    if arr.ndim == 0:
+        arr = np.full(3, real_number(box, "box", low=0.0, low_open=True))
+    elif arr.shape == (3, 3):
+        cell = real_array(arr, "box", (3, 3))
+        off = cell - np.diag(np.diag(cell))
+        if np.any(off != 0.0):
+            raise ValueError(
+                "box: a 3x3 cell must be diagonal (forcehet boxes are orthorhombic); got "
+                f"off-diagonal entries up to {np.abs(off).max():g}"
+            )
+        arr = np.diag(cell)
+    return real_array(arr, "box", (3,), positive=True)
+
+
 @dataclass(frozen=True, eq=False)
 class Packing:
     """N spheres in an orthorhombic box, periodic along the flagged axes.
@@ -23,7 +40,8 @@ class Packing:
         positions: (N, 3) float64 centres, units of d0 (the large diameter). Along a periodic
             axis any value is allowed (minimum image); they are not wrapped.
         radii: (N,) float64, > 0, units of d0 (the monodisperse packing has radii 0.5).
-        box: (3,) box lengths L_x, L_y, L_z > 0.
+        box: box lengths L_x, L_y, L_z > 0: three lengths, one length (a cube), or a 3x3
+            cell matrix (ASE, OVITO) that must be diagonal (the box is orthorhombic).
         periodic: three flags; protocol (iii) has (True, True, False).
 
     The arrays are stored as read-only copies: a Packing is a value, and engines return new
@@ -45,7 +63,7 @@ class Packing:
                 f"radii must have shape (N,) with N = {pos.shape[0]} (one per particle), "
                 f"got {rad.shape}"
             )
-        box = real_array(self.box, "box", (3,), positive=True)
+        box = _box_lengths(self.box)
         flags = np.asarray(self.periodic)
         if flags.shape not in ((), (3,)) or flags.dtype.kind not in "bi":
             raise ValueError(f"periodic must be one or three booleans, got {self.periodic!r}")
@@ -86,9 +104,44 @@ class Packing:
         return Packing(positions, self.radii, self.box, self.periodic)
 
     def subset(self, keep) -> Packing:
-        """The packing of the particles selected by a boolean mask or index array."""
-        keep = np.asarray(keep)
+        """The packing of the particles selected by a slice, a boolean mask (N,) or an array of
+        indices in [-N, N).
+
+        >>> import forcehet as fh
+        >>> fh.fcc(2).subset(slice(1, None)).n
+        31
+        """
+        if not isinstance(keep, slice):
+            keep = np.asarray(keep)
+            if keep.dtype == bool:
+                if keep.shape != (self.n,):
+                    raise ValueError(
+                        f"keep: a boolean mask needs shape ({self.n},), got {keep.shape}"
+                    )
+            elif keep.dtype.kind in "iu":
+                if keep.ndim != 1 or (keep.size and (keep.min() < -self.n or keep.max() >= self.n)):
+                    raise ValueError(f"keep: indices must be a 1-D array in [-{self.n}, {self.n})")
+            else:
+                raise ValueError(
+                    f"keep: expected a slice, a boolean mask or indices, got {keep.dtype}"
+                )
         return Packing(self.positions[keep], self.radii[keep], self.box, self.periodic)
+
+    def __eq__(self, other) -> bool:
+        """Value equality: the same positions, radii and box bit for bit, and the same flags."""
+        if not isinstance(other, Packing):
+            return NotImplemented
+        return (
+            self.periodic == other.periodic
+            and np.array_equal(self.box, other.box)
+            and np.array_equal(self.radii, other.radii)
+            and np.array_equal(self.positions, other.positions)
+        )
+
+    def __hash__(self) -> int:
+        return hash(
+            (self.periodic, self.box.tobytes(), self.radii.tobytes(), self.positions.tobytes())
+        )
 
     def __repr__(self) -> str:
         per = "".join("p" if p else "f" for p in self.periodic)

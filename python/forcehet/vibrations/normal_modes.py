@@ -15,7 +15,7 @@ exists only when rattlers were kept
 (``remove_rattlers=False``: 3 zero modes per particle without contacts, more for floppy
 groups) or the packing is not rigid. Such modes are also excluded from the frequencies and
 counted in ``Modes.n_zero_modes_excluded`` (3 for a rigid packing with rattlers removed), so
-that fewer than k frequencies may come back; ``remove_rattlers=True`` (default) is the
+that fewer than n_modes frequencies may come back; ``remove_rattlers=True`` (default) is the
 supported case. A Hessian with an eigenvalue below -zero_tol * ||H|| (not at an energy
 minimum) raises RuntimeError.
 
@@ -36,7 +36,7 @@ import scipy.sparse as sp
 
 from forcehet import _core
 from forcehet._validate import choice, integer, real_number
-from forcehet.system.model import check_potential
+from forcehet.system.model import Model, as_model
 from forcehet.system.packing import Packing
 
 SOLVERS = ("auto", "sparse", "dense")
@@ -54,10 +54,11 @@ DENSE_MAX_ROWS = 12000
 ZERO_TOL = 1e-10
 
 
-def _hessian_arrays(p: Packing, potential: str, k: float, remove_rattlers: bool) -> dict:
-    potential, k = check_potential(potential, k)
+def _hessian_arrays(p: Packing, model: Model | None, remove_rattlers: bool) -> dict:
+    model = as_model(model)
+    model.require_pair_only("hessian")
     return _core.hessian(
-        p.positions, p.radii, p.box, p.periodic, potential, k, bool(remove_rattlers)
+        p.positions, p.radii, p.box, p.periodic, model.potential, model.k, bool(remove_rattlers)
     )
 
 
@@ -74,8 +75,7 @@ def _kept_mask(n: int, kept_index: np.ndarray) -> np.ndarray:
 
 def hessian(
     p: Packing,
-    potential: str = "harmonic",
-    k: float = 1.0,
+    model: Model | None = None,
     remove_rattlers: bool = True,
     return_kept: bool = False,
 ) -> sp.csr_matrix | tuple:
@@ -87,7 +87,7 @@ def hessian(
 
     Args:
         p: the packing (periodic images are included in the contacts).
-        potential, k: pair potential name and stiffness (k > 0).
+        model: the pair Model (None: the study's harmonic spheres).
         remove_rattlers: drop, iteratively, particles with fewer than 4 contacts first.
         return_kept: also return the (N,) bool mask of the particles whose rows are in H.
 
@@ -98,9 +98,27 @@ def hessian(
     Raises:
         ValueError: bad arguments, or a packing without contacts.
     """
-    h = _hessian_arrays(p, potential, k, remove_rattlers)
+    h = _hessian_arrays(p, model, remove_rattlers)
     H = _csr(h)
     return (H, _kept_mask(p.n, h["kept"])) if return_kept else H
+
+
+def density_of_states(omega, n_modes_total: int, edges) -> np.ndarray:
+    """D(omega) on the bins `edges`: counts / (n_modes_total * bin width), normalised per mode
+    (n_modes_total = 3 N_nr), so that D integrates to 1 over every mode of the packing.
+
+    Args:
+        omega: (M,) frequencies (zero modes excluded), sqrt(k / m).
+        n_modes_total: the number of modes in all, 3 N_nr (> 0).
+        edges: (B + 1,) increasing bin edges.
+
+    Returns:
+        (B,) D(omega) in 1 / omega.
+    """
+    n_modes_total = integer(n_modes_total, "n_modes_total", low=1)
+    edges = np.asarray(edges, dtype=float)
+    counts, _ = np.histogram(np.asarray(omega, dtype=float), bins=edges)
+    return counts / (n_modes_total * np.diff(edges))
 
 
 @dataclass(frozen=True, eq=False)
@@ -163,8 +181,16 @@ class Modes:
         w = self.frequencies
         if range is None and np.ndim(bins) == 0:
             range = (0.0, float(w.max()) if w.size else 1.0)
-        counts, edges = np.histogram(w, bins=bins, range=range)
-        return 0.5 * (edges[1:] + edges[:-1]), counts / (self.n_rows * np.diff(edges))
+        edges = np.histogram_bin_edges(w, bins=bins, range=range)
+        return 0.5 * (edges[1:] + edges[:-1]), density_of_states(w, self.n_rows, edges)
+
+    def __repr__(self) -> str:
+        w = self.frequencies
+        low = f"{w[0]:.6g}" if w.size else "none"
+        return (
+            f"Modes(n_modes={len(self)}, lowest_frequency={low}, n_rows={self.n_rows}, "
+            f"solver={self.solver!r})"
+        )
 
     def displacements(self, mode: int) -> np.ndarray:
         """(N_nr, 3) displacement field of mode `mode` (needs eigenvectors=True)."""
@@ -210,12 +236,11 @@ def _dense(H: sp.csr_matrix, n_wanted: int | None) -> tuple:
 
 def modes(
     p: Packing,
-    k: int | None = 20,
+    n_modes: int | None = 20,
     eigenvectors: bool = False,
     solver: str = "auto",
     *,
-    potential: str = "harmonic",
-    stiffness: float = 1.0,
+    model: Model | None = None,
     remove_rattlers: bool = True,
     factorization: str = "auto",
     ordering: str = "auto",
@@ -226,24 +251,25 @@ def modes(
     seed: int = 12345,
     zero_tol: float = ZERO_TOL,
 ) -> Modes:
-    """The k lowest vibrational modes of p above the zero modes (module docstring).
+    """The n_modes lowest vibrational modes of p above the zero modes (module docstring).
 
     Args:
         p: a packing at an energy minimum (else RuntimeError: negative eigenvalues).
-        k: number of modes, 1 <= k < 3N and at most 3 N_nr - 3 after rattler removal;
-            None: every mode (dense solver).
-        eigenvectors: keep the (3 N_nr, k) eigenvectors.
+        n_modes: number of modes, 1 <= n_modes < 3N and at most 3 N_nr - 3 after rattler
+            removal; None: every mode (dense solver).
+        eigenvectors: keep the (3 N_nr, n_modes) eigenvectors.
         solver: "sparse" (shift-invert Lanczos, Spectra, on a sparse factorisation of
             H - sigma I), "dense" (LAPACK, up to DENSE_MAX_ROWS rows), or "auto": dense when
-            k is None, the Hessian has at most DENSE_AUTO_MAX_ROWS rows or k > rows / 4.
-        potential, stiffness: pair potential and its k (named `stiffness` here).
+            n_modes is None, the Hessian has at most DENSE_AUTO_MAX_ROWS rows or
+            n_modes > rows / 4.
+        model: the pair Model (None: the study's harmonic spheres).
         remove_rattlers: remove rattlers first (default; see the module docstring otherwise).
         factorization: sparse only: "ldlt" (Eigen SimplicialLDLT), "cholmod" (CHOLMOD
             supernodal LLT) or "auto" (DEFAULT_FACTORIZATION).
         ordering: sparse only: fill-reducing ordering "amd", "metis" (METIS nested
             dissection through CHOLMOD) or "auto" (DEFAULT_ORDERING).
         sigma: sparse shift < 0; None: -1e-4 times the mean diagonal entry of H.
-        ncv: Lanczos basis size (> k); None: max(2k + 1, k + 20).
+        ncv: Lanczos basis size (> n_modes); None: max(2 n_modes + 1, n_modes + 20).
         tol, maxit: Lanczos tolerance and restart limit.
         seed: seed of the Lanczos starting vector (stored in info).
         zero_tol: relative threshold of further zero modes, in (0, 1e-3].
@@ -255,8 +281,9 @@ def modes(
         ValueError: bad arguments or a packing without contacts.
         RuntimeError: H not positive semi-definite, or Lanczos not converged.
     """
+    k = n_modes
     if k is not None:
-        k = integer(k, "k", low=1, high=3 * p.n - 1)
+        k = integer(n_modes, "n_modes", low=1, high=3 * p.n - 1)
     eigenvectors = bool(eigenvectors)
     solver = choice(solver, "solver", SOLVERS)
     factorization = choice(factorization, "factorization", FACTORIZATIONS)
@@ -274,19 +301,19 @@ def modes(
     if ncv is not None:
         ncv = integer(ncv, "ncv", low=2 if k is None else k + 1)
 
-    h = _hessian_arrays(p, potential, stiffness, remove_rattlers)
+    h = _hessian_arrays(p, model, remove_rattlers)
     H = _csr(h)
     dim = H.shape[0]
     if k is not None and k > dim - 3:
         raise ValueError(
-            f"k must be at most 3 N_nr - 3 = {dim - 3} (N_nr = {dim // 3} "
+            f"n_modes must be at most 3 N_nr - 3 = {dim - 3} (N_nr = {dim // 3} "
             f"particles are left after rattler removal), got {k}"
         )
     if solver == "auto":
         dense = k is None or dim <= DENSE_AUTO_MAX_ROWS or k > dim // 4
         solver = "dense" if dense else "sparse"
     if solver == "sparse" and k is None:
-        raise ValueError("solver='sparse' needs a number of modes k (k=None is dense only)")
+        raise ValueError("solver='sparse' needs a number of modes (n_modes=None is dense only)")
     if solver == "sparse" and k > dim - 4:
         raise ValueError(
             f"the sparse solver finds at most {dim - 4} modes here: use solver='dense'"
@@ -294,6 +321,8 @@ def modes(
     info = {"hessian_seconds": float(h["seconds"]), "contacts": int(h["contacts"]), "seed": seed}
     if solver == "dense":
         lam, U = _dense(H, k)
+        participation = _participation(U)
+        residual = np.linalg.norm(H @ U - U * lam, axis=0)
         fact = None
     else:
         r = _core.lowest_modes_csr(
@@ -310,9 +339,10 @@ def modes(
             ordering,
             True,
             seed,
-            True,
+            eigenvectors,
         )
-        lam, U = r["eigenvalues"], r["eigenvectors"]
+        lam, U = r["eigenvalues"], r.get("eigenvectors")
+        participation, residual = r["participation"], r["residual"]
         fact = r["factorization"]
         info["blas"] = _core.blas_vendor() if fact.startswith("cholmod") else "none"
         info.update(
@@ -339,15 +369,12 @@ def modes(
         )
     nonzero = np.abs(lam) > threshold
     extra = int(np.count_nonzero(~nonzero))
-    lam, U = lam[nonzero], U[:, nonzero]
-    if k is not None:
-        lam, U = lam[:k], U[:, :k]
-    residual = np.linalg.norm(H @ U - U * lam, axis=0)
+    keep = np.flatnonzero(nonzero)[: (lam.size if k is None else k)]
     return Modes(
-        eigenvalues=lam,
-        eigenvectors=U if eigenvectors else None,
-        participation_ratio=_participation(U),
-        residual=residual,
+        eigenvalues=lam[keep],
+        eigenvectors=U[:, keep] if eigenvectors else None,
+        participation_ratio=np.asarray(participation)[keep],
+        residual=np.asarray(residual)[keep],
         kept=_kept_mask(p.n, h["kept"]),
         n_zero_modes_excluded=3 + extra,
         n_rows=dim,

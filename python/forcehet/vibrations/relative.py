@@ -25,7 +25,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from forcehet._validate import integer, real_array, real_number
+from forcehet.system.contact_network import contacts
+from forcehet.system.evaluation import energy, fcc_pressure, pressure
 from forcehet.system.lattice import PHI_FCC
+from forcehet.system.model import Model, as_model
+from forcehet.vibrations.normal_modes import modes
 
 #: The 12 nearest-neighbour directions of fcc, in units of a / sqrt(2).
 _NEIGHBOURS = np.array(
@@ -107,7 +111,7 @@ def fcc_reference(
         a=float(a),
         overlap=float(h),
         force=float(force),
-        pressure=float(2.0 * np.sqrt(2.0) * force / a**2),
+        pressure=fcc_pressure(phi, Model(k=k), diameter=d),
         epsilon=float(6.0 * k * h**2),
         omega_min=float(np.sqrt(lam[best])),
         q_min=tuple(float(c) for c in q[best]),
@@ -201,36 +205,32 @@ def power_law_fit(x, y, exponent: float) -> PowerLaw:
     return PowerLaw(float(np.exp(log_a)), exponent)
 
 
-def relative_quantities(
-    p, *, cells: int = 16, potential: str = "harmonic", k: float = 1.0, **modes_options
-) -> dict:
+def relative_quantities(p, *, cells: int = 16, model=None, **modes_options) -> dict:
     """One point of Figure 10 for packing p (at an energy minimum).
 
     Args:
         p: the packing; its phi selects the reference crystal.
         cells: the reference crystal's box (fcc_reference).
-        potential, k: the pair potential; the fcc reference is harmonic, so Delta values are
-            meaningful for potential="harmonic" only.
+        model: the pair Model (None: harmonic, k = 1); the fcc reference is harmonic, so
+            a model with another potential is refused.
         modes_options: passed to forcehet.modes (for example solver=...).
 
     Returns:
         dict with delta_z (12 - z over non-rattlers), rattler_fraction, omega_min, pressure,
         epsilon (E / N over all N particles), and d_omega, d_p, d_epsilon relative to fcc.
     """
-    from forcehet.system.contact_network import contacts
-    from forcehet.system.evaluation import energy, pressure
-    from forcehet.vibrations.normal_modes import modes
-
-    c = contacts(p, potential=potential, k=k)
-    m = modes(
-        p, k=modes_options.pop("n_modes", 4), potential=potential, stiffness=k, **modes_options
-    )
+    model = as_model(model)
+    if model.potential != "harmonic":
+        raise ValueError(f"the fcc reference is harmonic; model is {model.potential!r}")
+    k = model.k
+    c = contacts(p, model)
+    m = modes(p, modes_options.pop("n_modes", 4), model=model, **modes_options)
     values = {
         "delta_z": 12.0 - c.z_mean,
         "rattler_fraction": c.rattler_fraction,
         "omega_min": m.lowest_frequency,
-        "pressure": pressure(p, potential=potential, k=k),
-        "epsilon": energy(p, potential=potential, k=k) / p.n,
+        "pressure": pressure(p, model),
+        "epsilon": energy(p, model) / p.n,
     }
     rel = relative_to_fcc(
         values["omega_min"], values["pressure"], values["epsilon"], phi=p.phi, cells=cells, k=k
