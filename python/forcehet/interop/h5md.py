@@ -1,14 +1,25 @@
-"""H5MD files written and read through MDAnalysis, with what it cannot hold beside it.
+"""H5MD files (the H5MD 1.1 specification, https://www.nongnu.org/h5md/h5md.html), one frame.
 
-MDAnalysis's H5MDWriter stores positions and box edges as float32 (hard-coded) and has no
-place for radii or contacts. :func:`write_h5md` therefore writes one H5MD frame with
-MDAnalysis (group ``/particles/trajectory``: position, box/edges, float32; readable by any
-H5MD reader) and adds the exact state in an extra group ``/forcehet`` of the same file:
-positions (N, 3) f8, radii (N,) f8, box (3,) f8, periodic (3,) bool and, when given, contacts
-i, j (int64) and force (float64), plus ``/connectivity/contacts`` (C, 2) as H5MD's
-connectivity element. :func:`read_h5md` reads the frame with MDAnalysis's H5MDReader and takes
-the float64 values from ``/forcehet`` (after checking they round to the float32 frame); on a
-file without that group it returns the float32 values and needs the radii.
+Layout written by :func:`write_h5md` (all reals float64, so everything reads back bitwise)::
+
+    /h5md                  version [1, 1]; author (name), creator (name "forcehet", version)
+    /particles/trajectory  the particle group (MDAnalysis reads only this name)
+        box                dimension 3, boundary ("periodic" | "none" per axis)
+            edges          time-dependent: step (1,), time (1,), value (1, 3), unit
+        position           time-dependent: step (1,), time (1,), value (1, N, 3), unit
+        radius             time-independent (N,), unit: the particle radii
+        species            time-independent (N,) int: size class 0 = largest radius, 1, ...
+    /connectivity/contacts (C, 2) int64 particle indices, particles_group -> the group
+    /forcehet/contact_force (C,) float64, the contact force F_ij (k d0) of each row above
+
+Units: forcehet's lengths are in d0 and times in sqrt(m / k); H5MD readers such as
+MDAnalysis need a physical unit string they know, so the files label lengths with
+``length_unit`` (default "Angstrom": one d0 is labelled 1 Å, and MDAnalysis with its default
+convert_units=True then returns positions numerically in d0) and times with "ps". Set
+``length_unit="nm"`` (or "pm", "fm") when d0 stands for that length in your system.
+
+:func:`read_h5md` reads such a file, or a foreign H5MD file (one written by MDAnalysis, say)
+given the radii, with h5py; values are returned as stored, without unit conversion.
 """
 
 from __future__ import annotations
@@ -18,94 +29,149 @@ import os
 import h5py
 import numpy as np
 
-from forcehet.interop.mdanalysis import to_universe
+from forcehet._core import __version__
+from forcehet.interop.mdanalysis import _types_by_radius
 from forcehet.system.contact_network import contact_arrays
 from forcehet.system.packing import Packing
 
-_GROUP = "forcehet"
+#: The length units MDAnalysis's H5MD reader understands (H5MD unit notation).
+LENGTH_UNITS = ("Angstrom", "nm", "pm", "fm")
+_GROUP = "trajectory"
 
 
-def write_h5md(path, packing: Packing, contacts=None, *, author: str = "forcehet") -> None:
-    """Write packing (and contacts) as a one-frame H5MD file plus the exact /forcehet group.
+def _time_dependent(parent, name, value, unit=None):
+    g = parent.create_group(name)
+    g["step"] = np.zeros(1, dtype=np.int64)
+    g["time"] = np.zeros(1, dtype=np.float64)
+    g["time"].attrs["unit"] = "ps"
+    g["value"] = np.asarray(value, dtype=np.float64)[np.newaxis]
+    if unit is not None:
+        g["value"].attrs["unit"] = unit
+    return g
+
+
+def write_h5md(
+    path,
+    packing: Packing,
+    contacts=None,
+    *,
+    author: str = "forcehet",
+    length_unit: str = "Angstrom",
+) -> None:
+    """Write packing (and contacts) as a one-frame H5MD file (layout: module docstring).
 
     Args:
         path: the .h5md file (overwritten).
         packing: the forcehet.Packing.
         contacts: a forcehet.Contacts, a dict with i, j, force, a tuple, or None.
-        author: the H5MD author attribute.
+        author: the H5MD author name.
+        length_unit: the unit string lengths are labelled with, one of LENGTH_UNITS.
+
+    Raises:
+        ValueError: an unknown length_unit.
     """
-    from MDAnalysis.coordinates.H5MD import H5MDWriter
-
-    path = os.fspath(path)
+    if length_unit not in LENGTH_UNITS:
+        raise ValueError(f"length_unit must be one of {LENGTH_UNITS}, got {length_unit!r}")
     c = contact_arrays(contacts, packing.n)
-    u = to_universe(packing)
-    with H5MDWriter(
-        path,
-        packing.n,
-        n_frames=1,
-        convert_units=False,
-        velocities=False,
-        forces=False,
-        author=author,
-        creator="forcehet",
-    ) as w:
-        w.write(u.atoms)
-    with h5py.File(path, "r+") as f:
-        g = f.create_group(_GROUP)
-        g.attrs["description"] = "exact float64 state of the packing (forcehet.interop.h5md)"
-        g["positions"] = packing.positions
-        g["radii"] = packing.radii
-        g["box"] = packing.box
-        g["periodic"] = np.array(packing.periodic, dtype=bool)
+    with h5py.File(os.fspath(path), "w") as f:
+        h5md = f.create_group("h5md")
+        h5md.attrs["version"] = np.array([1, 1], dtype=np.int32)
+        h5md.create_group("author").attrs["name"] = author
+        creator = h5md.create_group("creator")
+        creator.attrs["name"] = "forcehet"
+        creator.attrs["version"] = __version__
+        g = f.create_group(f"particles/{_GROUP}")
+        box = g.create_group("box")
+        box.attrs["dimension"] = np.int32(3)
+        box.attrs["boundary"] = np.array(
+            [b"periodic" if p else b"none" for p in packing.periodic], dtype="S8"
+        )
+        _time_dependent(box, "edges", packing.box, length_unit)
+        _time_dependent(g, "position", packing.positions, length_unit)
+        g["radius"] = packing.radii
+        g["radius"].attrs["unit"] = length_unit
+        g["species"] = (_types_by_radius(packing.radii) - 1).astype(np.int32)
         if c is not None:
-            g["contacts/i"] = c["i"]
-            g["contacts/j"] = c["j"]
-            g["contacts/force"] = c["force"]
-            conn = f.require_group("connectivity")
+            conn = f.create_group("connectivity")
             conn["contacts"] = np.stack([c["i"], c["j"]], axis=1)
-            conn["contacts"].attrs["particles_group"] = f["particles/trajectory"].ref
+            conn["contacts"].attrs["particles_group"] = g.ref
+            extra = f.create_group("forcehet")
+            extra["contact_force"] = c["force"]
+            extra["contact_force"].attrs["rows_of"] = "/connectivity/contacts"
 
 
-def read_h5md(path, radii=None, periodic=(True, True, True)):
-    """Read an H5MD file (first frame) through MDAnalysis.
+def _value(path, g, name, frame):
+    item = g[name]
+    if isinstance(item, h5py.Dataset):  # time-independent
+        return item[()]
+    n = item["value"].shape[0]
+    if not -n <= frame < n:
+        raise ValueError(f"{path}: frame {frame} out of range; {g.name}/{name} has {n} frames")
+    return item["value"][frame]
+
+
+def read_h5md(path, radii=None, periodic=None, *, frame: int = 0):
+    """Read one frame of an H5MD file (written by write_h5md or by another program).
 
     Args:
         path: the file.
-        radii: (N,) radii when the file has no /forcehet group (a foreign H5MD file).
-        periodic: the periodic axes when the file has no /forcehet group.
+        radii: (N,) radii where the particle group has no ``radius`` element.
+        periodic: the periodic axes; None takes them from box/boundary.
+        frame: which frame (0-based; negative counts from the end).
 
     Returns:
-        (Packing, contacts): float64 bitwise when /forcehet is present, else the float32
-        values of the frame; contacts dict (i, j, force) or None.
+        (Packing, contacts): positions, radii and box as stored (float64 bitwise for files
+        written by write_h5md; no unit conversion); contacts dict i, j (int64), force (NaN
+        where the file holds no forces) from /connectivity/contacts, or None.
 
     Raises:
-        ValueError: no box, no radii, or a /forcehet group that does not match the frame.
+        ValueError naming the file and the element: not H5MD, no position or box, a box that
+        is not a diagonal cuboid, no radii.
     """
-    from MDAnalysis.coordinates.H5MD import H5MDReader
-
     path = os.fspath(path)
-    reader = H5MDReader(path, convert_units=False)
-    try:
-        ts = reader.ts
-        pos32 = np.array(ts.positions, dtype=np.float32)
-        dims = None if ts.dimensions is None else np.array(ts.dimensions, dtype=np.float64)
-    finally:
-        reader.close()
     with h5py.File(path, "r") as f:
-        g = f.get(_GROUP)
-        if g is None:
-            if radii is None:
-                raise ValueError(f"{path}: no /forcehet group; pass the radii")
-            if dims is None:
-                raise ValueError(f"{path}: the H5MD frame has no box")
-            return Packing(pos32.astype(np.float64), radii, dims[:3], periodic), None
-        positions = g["positions"][()]
-        if not np.array_equal(positions.astype(np.float32), pos32):
-            raise ValueError(f"{path}: /forcehet/positions do not match the H5MD frame")
-        packing = Packing(
-            positions, g["radii"][()], g["box"][()], tuple(bool(v) for v in g["periodic"][()])
-        )
+        if "h5md" not in f or "particles" not in f or not len(f["particles"]):
+            raise ValueError(f"{path}: not an H5MD file (needs /h5md and a /particles group)")
+        name = _GROUP if _GROUP in f["particles"] else next(iter(f["particles"]))
+        g = f["particles"][name]
+        for element in ("position", "box"):
+            if element not in g:
+                raise ValueError(f"{path}: {g.name} has no {element} element")
+        positions = np.asarray(_value(path, g, "position", frame), dtype=np.float64)
+        box = g["box"]
+        if "edges" not in box:
+            raise ValueError(f"{path}: {box.name} has no edges (the box is needed)")
+        edges = np.asarray(_value(path, box, "edges", frame), dtype=np.float64)
+        if edges.shape == (3, 3):
+            if np.count_nonzero(edges - np.diag(np.diag(edges))):
+                raise ValueError(f"{path}: {box.name}/edges is triclinic; forcehet needs a cuboid")
+            edges = np.diag(edges).copy()
+        if edges.shape != (3,):
+            raise ValueError(f"{path}: {box.name}/edges has shape {edges.shape}; need (3,)")
+        if periodic is None:
+            boundary = box.attrs.get("boundary")
+            if boundary is None:
+                raise ValueError(f"{path}: {box.name} has no boundary attribute; pass periodic")
+            periodic = tuple(
+                (b.decode() if isinstance(b, bytes) else str(b)) == "periodic" for b in boundary
+            )
+        if "radius" in g:
+            radii = np.asarray(_value(path, g, "radius", frame), dtype=np.float64)
+        elif radii is None:
+            raise ValueError(f"{path}: {g.name} has no radius element; pass the radii")
+        packing = Packing(positions, radii, edges, periodic)
         contacts = None
-        if "contacts" in g:
-            contacts = {name: g["contacts"][name][()] for name in ("i", "j", "force")}
+        if "connectivity/contacts" in f:
+            pairs = np.asarray(f["connectivity/contacts"][()], dtype=np.int64)
+            if pairs.ndim != 2 or pairs.shape[1] != 2:
+                raise ValueError(f"{path}: /connectivity/contacts must be (C, 2), {pairs.shape}")
+            force = np.full(pairs.shape[0], np.nan)
+            if "forcehet/contact_force" in f:
+                force = f["forcehet/contact_force"][()]
+                if force.shape != (pairs.shape[0],):
+                    raise ValueError(
+                        f"{path}: /forcehet/contact_force has shape {force.shape}, "
+                        f"expected ({pairs.shape[0]},) like /connectivity/contacts"
+                    )
+            contacts = contact_arrays((pairs[:, 0], pairs[:, 1], force), packing.n)
     return packing, contacts

@@ -72,19 +72,24 @@ def _types_by_radius(radii: np.ndarray) -> np.ndarray:
     return np.searchsorted(-values, -radii) + 1
 
 
-def from_universe(u, periodic=(True, True, True)):
+def from_universe(u, periodic=(True, True, True), *, radii=None):
     """The packing (and contacts) held by a Universe.
 
     Args:
-        u: an MDAnalysis Universe with orthorhombic dimensions and a ``radii`` attribute.
+        u: an MDAnalysis Universe with orthorhombic dimensions.
         periodic: the periodic axes (a Universe does not record them).
+        radii: (N,) radii (d0); None takes the Universe's ``radii`` topology attribute, which
+            a Universe read from a file usually lacks (MDAnalysis's LAMMPS data and H5MD
+            readers do not load diameters or radii): then pass them, e.g. from
+            forcehet.interop.read_lammps_data(path)[0].radii.
 
     Returns:
         (Packing, contacts): contacts is a dict i, j (int64, i <= j, sorted), force (float64,
         the bond orders; NaN where a bond has none) when the Universe has bonds, else None.
 
     Raises:
-        ValueError: no dimensions, a non-orthorhombic box, or no radii.
+        ValueError: no dimensions, a non-orthorhombic box, no radii or radii of the wrong
+            shape.
     """
     dims = u.dimensions
     if dims is None:
@@ -92,14 +97,19 @@ def from_universe(u, periodic=(True, True, True)):
     dims = np.asarray(dims, dtype=np.float64)
     if not np.allclose(dims[3:], 90.0):
         raise ValueError(f"universe: box angles {dims[3:].tolist()}; forcehet needs 90, 90, 90")
-    if not hasattr(u.atoms, "radii"):
-        raise ValueError("universe: no 'radii' topology attribute")
-    packing = Packing(
-        u.atoms.positions.astype(np.float64),
-        np.asarray(u.atoms.radii, dtype=np.float64),
-        dims[:3],
-        periodic,
-    )
+    if radii is None:
+        if not hasattr(u.atoms, "radii"):
+            raise ValueError(
+                "universe: no 'radii' topology attribute; pass radii= (N,) (MDAnalysis does "
+                "not read diameters from LAMMPS data or H5MD files)"
+            )
+        radii = u.atoms.radii
+    radii = np.asarray(radii, dtype=np.float64)
+    if radii.shape != (u.atoms.n_atoms,):
+        raise ValueError(
+            f"radii must have shape ({u.atoms.n_atoms},) (one per atom), got {radii.shape}"
+        )
+    packing = Packing(u.atoms.positions.astype(np.float64), radii, dims[:3], periodic)
     contacts = None
     if hasattr(u, "bonds") and len(u.bonds):
         bonds = u.bonds  # sorted by (i, j), i <= j

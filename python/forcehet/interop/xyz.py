@@ -9,9 +9,15 @@ One frame::
 
 OVITO maps ``pos`` to Position and ``radius`` to Radius; the per-particle contact number z is
 the integer column ``coordination`` (not ``z``, which readers may take for a coordinate), and
-any other (N,) array given becomes a column of its name. The species is "A" for the largest
-radius, "B" for the next, ... (one type per distinct radius, up to 16). Contacts cannot be
-held (the format has no bonds); write them as a LAMMPS data file or H5MD instead.
+any other (N,) array given becomes a column of its name. ASE (``ase.io.read``) and OVITO need
+the species to be element symbols: size class k (k = 1 for the largest radius, 2 for the
+next, ..., one class per distinct radius, up to 16; all class 1 when polydisperse) is written
+as the element of atomic number k (H, He, Li, ...). The element stands for the size class
+only: the radius is the per-particle ``radius`` column, which ASE keeps in
+``atoms.arrays["radius"]`` and OVITO loads as the Radius property (which takes precedence over
+an element's preset radius). Contacts cannot be held (the format has no bonds); write them
+with :func:`forcehet.interop.write_lammps_data` and
+:func:`forcehet.interop.write_lammps_bonds`.
 
 Precision: reals are written with 17 significant digits, which reads back bitwise.
 """
@@ -28,6 +34,9 @@ from forcehet.interop.mdanalysis import _types_by_radius
 from forcehet.system.packing import Packing
 
 _F = "%.17g"
+
+#: The species written for size classes 1, 2, ...: the elements of atomic number 1..16.
+ELEMENTS = ("H", "He", "Li", "Be", "B", "C", "N", "O", "F", "Ne", "Na", "Mg", "Al", "Si", "P", "S")
 
 
 def write_xyz(path, packing: Packing, z=None, *, comment: str = "", **columns) -> None:
@@ -56,8 +65,7 @@ def write_xyz(path, packing: Packing, z=None, *, comment: str = "", **columns) -
             cols.append((name, "R", 1, a.astype(np.float64), _F))
         else:
             raise ValueError(f"column {name!r}: dtype {a.dtype} is not integer or real")
-    letters = np.array([chr(ord("A") + k) for k in range(16)])
-    species = letters[_types_by_radius(packing.radii) - 1]
+    species = np.array(ELEMENTS)[_types_by_radius(packing.radii) - 1]
     lx, ly, lz = (_F % v for v in packing.box)
     pbc = " ".join("T" if p else "F" for p in packing.periodic)
     props = "species:S:1:" + ":".join(f"{name}:{kind}:{width}" for name, kind, width, _, _ in cols)
@@ -74,9 +82,13 @@ def write_xyz(path, packing: Packing, z=None, *, comment: str = "", **columns) -
         f.write("\n".join(f"{s} {r}" for s, r in zip(species, rows)) + "\n")
 
 
-def _header(line: str) -> dict:
+def _header(path, line: str) -> dict:
     out = {}
-    for item in shlex.split(line):
+    try:
+        items = shlex.split(line)
+    except ValueError as e:
+        raise ValueError(f"{path}, line 2: unreadable comment line ({e})") from None
+    for item in items:
         if "=" in item:
             key, value = item.split("=", 1)
             out[key] = value
@@ -84,7 +96,8 @@ def _header(line: str) -> dict:
 
 
 def read_xyz(path, periodic=None):
-    """Read the first frame of an extended-XYZ file with a diagonal Lattice and a radius column.
+    """Read the first frame of an extended-XYZ file with a diagonal Lattice and a radius column
+    (as written by :func:`write_xyz`, ASE or OVITO).
 
     Args:
         path: the file.
@@ -95,36 +108,68 @@ def read_xyz(path, periodic=None):
         str array, coordination and other I columns int64, R columns float64).
 
     Raises:
-        ValueError: no Lattice, a non-diagonal one, no pos or radius column.
+        ValueError (naming the file and line): a bad atom count, a truncated file, rows of the
+        wrong width or values of the wrong kind, no Lattice, a non-diagonal one, no pos or
+        radius column.
     """
-    with open(os.fspath(path)) as f:
-        n = int(f.readline().split()[0])
-        head = _header(f.readline())
-        rows = [f.readline().split() for _ in range(n)]
+    path = os.fspath(path)
+    with open(path) as f:
+        first = f.readline()
+        try:
+            n = int(first.split()[0])
+        except (IndexError, ValueError):
+            raise ValueError(f"{path}, line 1: expected the atom count, got {first!r}") from None
+        if n < 1:
+            raise ValueError(f"{path}, line 1: atom count {n}; need N >= 1")
+        head = _header(path, f.readline())
+        rows = []
+        for k in range(n):
+            line = f.readline()
+            if not line:
+                raise ValueError(
+                    f"{path}: truncated at line {k + 3}: {k} of the {n} atom lines announced on "
+                    "line 1"
+                )
+            rows.append(line.split())
     if "Lattice" not in head:
-        raise ValueError(f"{path}: no Lattice on the comment line (the box is needed)")
-    lattice = np.array(head["Lattice"].split(), dtype=np.float64).reshape(3, 3)
+        raise ValueError(f"{path}, line 2: no Lattice on the comment line (the box is needed)")
+    try:
+        lattice = np.array(head["Lattice"].split(), dtype=np.float64).reshape(3, 3)
+    except ValueError:
+        raise ValueError(
+            f"{path}, line 2: Lattice needs 9 numbers, got {head['Lattice']!r}"
+        ) from None
     if np.count_nonzero(lattice - np.diag(np.diag(lattice))):
-        raise ValueError(f"{path}: a non-orthorhombic Lattice")
+        raise ValueError(f"{path}, line 2: a non-orthorhombic Lattice")
     spec = head.get("Properties", "species:S:1:pos:R:3").split(":")
-    table = np.array(rows, dtype=object)
+    if len(spec) % 3:
+        raise ValueError(f"{path}, line 2: Properties must be name:kind:width triples")
+    widths = [int(w) for w in spec[2::3]]
+    for k, row in enumerate(rows):
+        if len(row) != sum(widths):
+            raise ValueError(
+                f"{path}, line {k + 3}: {len(row)} values; Properties announce {sum(widths)}"
+            )
+    table = np.array(rows, dtype=object).reshape(n, sum(widths))
     columns, at = {}, 0
-    for name, kind, width in zip(spec[0::3], spec[1::3], spec[2::3]):
-        width = int(width)
+    for name, kind, width in zip(spec[0::3], spec[1::3], widths):
         block = table[:, at : at + width]
         at += width
-        if kind == "R":
-            value = block.astype(np.float64)
-        elif kind == "I":
-            value = block.astype(np.int64)
-        elif kind == "L":
-            value = np.isin(block, ["T", "True", "1"])
-        else:
-            value = block.astype(str)
+        try:
+            if kind == "R":
+                value = block.astype(np.float64)
+            elif kind == "I":
+                value = block.astype(np.int64)
+            elif kind == "L":
+                value = np.isin(block, ["T", "True", "1"])
+            else:
+                value = block.astype(str)
+        except ValueError as e:
+            raise ValueError(f"{path}: column {name!r} (kind {kind}): {e}") from None
         columns[name] = value[:, 0] if width == 1 else value
     if "pos" not in columns or "radius" not in columns:
         raise ValueError(f"{path}: needs pos and radius columns, found {list(columns)}")
     if periodic is None:
-        periodic = tuple(v == "T" for v in head.get("pbc", "T T T").split())
+        periodic = tuple(v in ("T", "True") for v in head.get("pbc", "T T T").split())
     packing = Packing(columns.pop("pos"), columns.pop("radius"), np.diag(lattice), periodic)
     return packing, columns
