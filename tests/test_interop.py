@@ -98,43 +98,78 @@ def test_universe_refusals(jammed):
     assert cc is None and q.n == p.n
 
 
-def test_h5md_frame_is_float32_and_the_extra_group_bitwise(tmp_path, jammed):
-    from MDAnalysis.coordinates.H5MD import H5MDReader
+def test_h5md_is_float64_per_spec_and_read_by_mdanalysis_defaults(tmp_path, jammed):
+    import MDAnalysis as mda
+
+    import forcehet
+
+    p, c = jammed
+    p = fh.Packing(p.positions, p.radii, p.box, (True, True, False))
+    path = tmp_path / "packing.h5md"
+    write_h5md(path, p, c)
+    q, cc = read_h5md(path)
+    assert bitwise(q.positions, p.positions) and bitwise(q.radii, p.radii)
+    assert bitwise(q.box, p.box) and q.periodic == (True, True, False)
+    assert bitwise(cc["i"], c.i.astype(np.int64)) and bitwise(cc["j"], c.j.astype(np.int64))
+    assert bitwise(cc["force"], c.force)
+    with h5py.File(path, "r") as f:
+        assert list(f["h5md"].attrs["version"]) == [1, 1]
+        assert f["h5md/creator"].attrs["name"] == "forcehet"
+        assert f["h5md/creator"].attrs["version"] == forcehet.__version__
+        g = f["particles/trajectory"]
+        assert g["position/value"].dtype == np.float64
+        assert g["position/value"].attrs["unit"] == "Angstrom"
+        assert [b.decode() for b in g["box"].attrs["boundary"]] == ["periodic", "periodic", "none"]
+        assert f[f["connectivity/contacts"].attrs["particles_group"]].name == g.name
+    # MDAnalysis with its default arguments (convert_units=True) reads it; 1 d0 is 1 Angstrom.
+    u = mda.Universe(str(path), to_guess=())
+    assert u.atoms.n_atoms == p.n
+    assert np.array_equal(u.atoms.positions, p.positions.astype(np.float32))
+    assert np.array_equal(u.dimensions[:3], p.box.astype(np.float32))
+    u.trajectory.close()
+    # Labelled nm, MDAnalysis converts to its Angstrom: 10 x.
+    path = tmp_path / "nm.h5md"
+    write_h5md(path, p, c, length_unit="nm")
+    u = mda.Universe(str(path), to_guess=())
+    assert np.allclose(u.atoms.positions, 10 * p.positions, rtol=1e-6, atol=0)
+    u.trajectory.close()
+    with pytest.raises(ValueError, match="length_unit"):
+        write_h5md(path, p, length_unit="d0")
+
+
+def test_h5md_is_read_by_pyh5md(tmp_path, jammed):
+    import pyh5md
 
     p, c = jammed
     path = tmp_path / "packing.h5md"
     write_h5md(path, p, c)
-    reader = H5MDReader(str(path), convert_units=False)
-    assert reader.n_frames == 1 and reader.n_atoms == p.n
-    assert np.array_equal(reader.ts.positions, p.positions.astype(np.float32))
-    assert np.array_equal(reader.ts.dimensions[:3], p.box.astype(np.float32))
-    reader.close()
-    q, cc = read_h5md(path)
-    assert bitwise(q.positions, p.positions) and bitwise(q.radii, p.radii)
-    assert bitwise(q.box, p.box) and q.periodic == p.periodic
-    assert bitwise(cc["i"], c.i.astype(np.int64)) and bitwise(cc["j"], c.j.astype(np.int64))
-    assert bitwise(cc["force"], c.force)
-    with h5py.File(path, "r") as f:
-        assert np.array_equal(f["connectivity/contacts"][()], np.stack([c.i, c.j], axis=1))
-        assert list(f["h5md"].attrs["version"]) == [1, 1]
-    # A /forcehet group that does not belong to the frame is refused.
-    with h5py.File(path, "r+") as f:
-        f["forcehet/positions"][0, 0] += 1.0
-    with pytest.raises(ValueError, match="do not match"):
-        read_h5md(path)
+    with pyh5md.File(str(path), "r") as f:
+        g = f.particles_group("trajectory")
+        position = pyh5md.element(g, "position")
+        assert bitwise(position.value[0], p.positions)
+        assert int(position.step[0]) == 0 and float(position.time[0]) == 0.0
+        assert bitwise(pyh5md.element(g, "radius").value[()], p.radii)
+        assert bitwise(pyh5md.element(g["box"], "edges").value[0], p.box)
 
 
-def test_h5md_without_the_extra_group(tmp_path, jammed):
+def test_h5md_written_by_mdanalysis_needs_the_radii(tmp_path, jammed):
+    """A foreign H5MD file (MDAnalysis's writer: float32, no radius element)."""
+    from MDAnalysis.coordinates.H5MD import H5MDWriter
+
     p, _ = jammed
-    path = tmp_path / "plain.h5md"
-    write_h5md(path, p)
-    with h5py.File(path, "r+") as f:
-        del f["forcehet"]
+    path = tmp_path / "foreign.h5md"
+    with H5MDWriter(str(path), p.n, n_frames=1, convert_units=False) as w:
+        w.write(to_universe(p).atoms)
     with pytest.raises(ValueError, match="pass the radii"):
         read_h5md(path)
     q, cc = read_h5md(path, radii=p.radii, periodic=(True, True, False))
     assert bitwise(q.positions, p.positions.astype(np.float32).astype(np.float64))
     assert q.periodic == (True, True, False) and cc is None
+    bad = tmp_path / "not.h5md"
+    with h5py.File(bad, "w") as f:
+        f["x"] = 1
+    with pytest.raises(ValueError, match=r"not\.h5md: not an H5MD file"):
+        read_h5md(bad)
 
 
 @pytest.mark.parametrize("with_contacts", [False, True])
@@ -201,8 +236,8 @@ def test_extended_xyz_round_trip_bitwise(tmp_path, jammed):
     assert bitwise(cols["coordination"], c.z.astype(np.int64))
     assert np.array_equal(cols["rattler"].astype(bool), c.rattlers)
     assert bitwise(cols["pressure"], sigma)
-    assert set(cols["species"][p.radii == 0.5]) == {"A"}
-    assert set(cols["species"][p.radii == 0.45]) == {"B"}
+    assert set(cols["species"][p.radii == 0.5]) == {"H"}
+    assert set(cols["species"][p.radii == 0.45]) == {"He"}
     lines = path.read_text().splitlines()
     assert lines[0] == str(p.n) and len(lines) == p.n + 2
     assert "Properties=species:S:1:pos:R:3:radius:R:1:coordination:I:1" in lines[1]
