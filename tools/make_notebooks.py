@@ -109,6 +109,24 @@ FIGURES = [
 ]
 
 
+NETWORK_TITLE = "A look at one packing: its force network"
+NETWORK_PROSE = (
+    "One stored packing (the first key of the store) with its contacts: a slab through the "
+    "middle of the box, contacts coloured and widened by force, rattlers ringed in red "
+    "(`forcehet.figures.network.draw_force_network`), then an interactive 3D view "
+    "(`forcehet.interop.widget`, k3d; it needs a live Jupyter front end to be seen)."
+)
+NETWORK = """import forcehet as fh
+from forcehet.figures.network import draw_force_network
+from forcehet.interop import widget
+
+key = data.keys[0]
+packing = store.read(key).packing
+network = fh.contacts(packing)
+show([draw_force_network(packing, network, out / "network.png", title=key)])
+widget(packing, network)"""
+
+
 def main():
     nb = nbf.v4.new_notebook()
     nb.metadata["kernelspec"] = {
@@ -131,6 +149,8 @@ def main():
             cells.append(nbf.v4.new_code_cell(f"paths, fits = {call}\nshow(paths)\nfits"))
         else:
             cells.append(nbf.v4.new_code_cell(f"show({call})"))
+    cells.append(nbf.v4.new_markdown_cell(f"## {NETWORK_TITLE}\n\n{NETWORK_PROSE}"))
+    cells.append(nbf.v4.new_code_cell(NETWORK))
     cells.append(nbf.v4.new_code_cell("store.close()"))
     nb.cells = cells
     path = Path(__file__).resolve().parent.parent / "notebooks" / "figures.ipynb"
