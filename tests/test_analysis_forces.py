@@ -21,6 +21,7 @@ def test_fcc_pf_is_a_delta_at_one():
     fit = analysis.gaussian_peak_fit(out["f"])
     assert fit["f_peak"] == pytest.approx(1.0, abs=1e-12)
     assert fit["s"] < 1e-10
+    assert fit["fit_valid"] == 0 and fit["fit_method"] == "moments"
 
 
 @pytest.mark.parametrize("which", ["lin", "log"])
@@ -41,7 +42,7 @@ def test_gaussian_fit_recovers_a_known_peak():
     f = np.concatenate([rng.normal(0.9, 0.08, 40000), rng.exponential(0.5, 4000)])
     f = f[f > 0]
     fit = analysis.gaussian_peak_fit(f)
-    assert fit["fit_gaussian"] == 1
+    assert fit["fit_gaussian"] == 1 and fit["fit_valid"] == 1
     assert abs(fit["f_peak"] - 0.9) < max(5 * fit["f_peak_err"], 0.005)
     assert abs(fit["s"] - 0.08) < max(5 * fit["s_err"], 0.008)
     lo, hi = fit["fit_window"]

@@ -15,10 +15,22 @@ the three-bin running mean; the window is the contiguous run of bins around it w
 mean stays at or above half the peak, widened to at least 2 bins each side. A Gaussian
 A exp(-(f - f_peak)^2 / (2 s^2)) is fitted by scipy.optimize.curve_fit to the densities in the
 window, weighted by their Poisson errors (absolute_sigma), and the standard errors of f_peak
-and s are the square roots of the covariance diagonal. When the window holds fewer than
-5 populated bins (a delta peak such as fcc's), or the fit fails (no peak, or a fitted
-centre outside the window), f_peak and s are the mean and standard
-deviation of the forces in the window, with errors s / sqrt(n) and s / sqrt(2 (n - 1)).
+and s are the square roots of the covariance diagonal.
+
+Goodness and validity. Every fit reports its reduced chi^2 (sum of squared normalised
+residuals over points - 3), the points used and the window. It is valid ("fit_valid" 1) only
+when all of these hold, otherwise "fit_reason" names each that fails:
+- a peak exists: the peak bin is neither the first nor the last populated bin, and its
+  running-mean count exceeds the raw count of each window-edge bin by at least
+  PEAK_SIGMAS = 3 Poisson standard deviations, sqrt(peak + edge);
+- the fitted centre lies inside the window, and the width is no wider than the
+  distribution: s - PEAK_SIGMAS s_err <= std(f) over the whole sample (a peak on a broad
+  background has s well below std(f); a pure Gaussian has s = std(f));
+- the reduced chi^2 is at most CHI2_RED_MAX = 5;
+- the window holds at least 5 populated bins (fewer: a delta peak such as fcc's).
+When curve_fit cannot fit (too few populated bins, or no convergence), f_peak and s are the
+mean and standard deviation of the forces in the window, labelled "fit_method" = "moments",
+and the result is never valid. Figures and summaries show valid fits only.
 """
 
 from __future__ import annotations
@@ -33,6 +45,12 @@ LIN_WIDTH = 1.0 / 25.5
 LOG_BINS_PER_DECADE = 10
 LOG_MIN = 1e-4
 FIT_WIDTH_MIN = 1e-3
+#: The peak must stand this many Poisson standard deviations above each window edge.
+PEAK_SIGMAS = 3.0
+#: Largest reduced chi^2 of a valid Gaussian peak fit.
+CHI2_RED_MAX = 5.0
+#: Default slab width (d0) of the depth normalisation of protocol (iii) forces.
+SLAB_WIDTH = 2.0
 
 
 def _positive_forces(forces) -> np.ndarray:
@@ -131,7 +149,8 @@ def _window(f: np.ndarray):
 
 
 def gaussian_peak_fit(f, window: tuple | None = None) -> dict:
-    """Gaussian fit to the primary peak of P(f) (window rule in the module docstring).
+    """Gaussian fit to the primary peak of P(f), with its goodness and validity (module
+    docstring: window rule and validity rule).
 
     Args:
         f: (C,) normalised forces F / <F> (or any positive sample).
@@ -139,25 +158,45 @@ def gaussian_peak_fit(f, window: tuple | None = None) -> dict:
             the same width rule.
 
     Returns:
-        dict: "f_peak", "f_peak_err", "s", "s_err" (in units of f), "fit_window" (2,) the
-        (lo, hi) range fitted, "fit_points" number of bins (or forces, in the fallback)
-        used, "fit_gaussian" 1 for a curve_fit Gaussian, 0 for the moments fallback.
+        dict: "f_peak", "f_peak_err", "s", "s_err" (in units of f); "fit_window" (2,) the
+        (lo, hi) range fitted; "fit_points" bins used (forces, for moments);
+        "fit_method" "gaussian" (curve_fit) or "moments" (mean and std in the window, not a
+        fit); "fit_gaussian" 1 or 0 likewise; "fit_chi2_red" reduced chi^2 (NaN for
+        moments); "f_std" std of the whole sample; "fit_valid" 1 when the validity rule
+        holds, else 0; "fit_reason" "" or the failed conditions joined by "; ".
     """
     f = _positive_forces(f)
     if f.size < 2:
         raise ValueError("f: need at least two forces to fit a peak")
     edges, counts, lo, hi, h = _window(f)
+    smooth = np.convolve(counts, np.ones(3) / 3.0, mode="same")
+    peak = int(np.argmax(smooth))
     if window is not None:
         wlo, whi = (real_number(w, "window", low=0.0) for w in window)
         if not whi > wlo:
             raise ValueError(f"window must be (lo, hi) with hi > lo, got {window!r}")
         lo = int(np.clip(np.floor(wlo / h), 0, counts.size - 1))
         hi = int(np.clip(np.ceil(whi / h) - 1, lo, counts.size - 1))
+        peak = lo + int(np.argmax(smooth[lo : hi + 1]))
     w_lo, w_hi = float(edges[lo]), float(edges[hi + 1])
     sel = counts[lo : hi + 1]
     centres = 0.5 * (edges[lo : hi + 1] + edges[lo + 1 : hi + 2])
     inside = f[(f >= w_lo) & (f < w_hi)]
-    ok = False
+    f_std = float(f.std())
+    reasons = []
+    populated = np.flatnonzero(counts)
+    if peak <= populated[0] or peak >= populated[-1]:
+        reasons.append("no interior peak (maximum at the edge of the distribution)")
+    else:
+        top = smooth[peak]
+        for edge in (lo, hi):
+            if top - counts[edge] < PEAK_SIGMAS * np.sqrt(top + counts[edge]):
+                reasons.append(
+                    f"peak not {PEAK_SIGMAS:g} sigma above the window edge at "
+                    f"f = {0.5 * (edges[edge] + edges[edge + 1]):.3f}"
+                )
+                break
+    fitted = False
     if np.count_nonzero(sel) >= 5:
         # imported here: scipy.optimize costs seconds at import, most users never fit
         from scipy.optimize import OptimizeWarning, curve_fit
@@ -179,19 +218,38 @@ def gaussian_peak_fit(f, window: tuple | None = None) -> dict:
                     maxfev=10000,
                 )
             err = np.sqrt(np.diag(cov))
-            ok = bool(np.all(np.isfinite(err)) and w_lo <= p[1] <= w_hi)
+            fitted = bool(np.all(np.isfinite(err)))
         except (RuntimeError, OptimizeWarning):
-            ok = False  # no Gaussian peak here: fall back to the moments below
-    if ok:
+            fitted = False
+    else:
+        reasons.append("fewer than 5 populated bins in the window (a delta peak)")
+    if fitted:
+        resid = (density - _gauss(centres, *p)) / sigma
+        chi2 = float(np.sum(resid**2) / max(sel.size - 3, 1))
+        s = float(abs(p[2]))
+        if not w_lo <= p[1] <= w_hi:
+            reasons.append("fitted centre outside the window")
+        if s - PEAK_SIGMAS * float(err[2]) > f_std:
+            reasons.append(f"s = {s:.3g} wider than the distribution's std {f_std:.3g}")
+        if not chi2 <= CHI2_RED_MAX:
+            reasons.append(f"reduced chi^2 = {chi2:.3g} above {CHI2_RED_MAX:g}")
         return {
             "f_peak": float(p[1]),
             "f_peak_err": float(err[1]),
-            "s": float(abs(p[2])),
+            "s": s,
             "s_err": float(err[2]),
             "fit_window": np.array([w_lo, w_hi]),
             "fit_points": int(sel.size),
+            "fit_method": "gaussian",
             "fit_gaussian": 1,
+            "fit_chi2_red": chi2,
+            "f_std": f_std,
+            "fit_valid": int(not reasons),
+            "fit_reason": "; ".join(reasons),
         }
+    if np.count_nonzero(sel) >= 5:
+        reasons.append("curve_fit found no Gaussian")
+    reasons.append("moments of the window, not a fit")
     n = inside.size
     s = float(inside.std(ddof=1)) if n > 1 else 0.0
     return {
@@ -201,7 +259,70 @@ def gaussian_peak_fit(f, window: tuple | None = None) -> dict:
         "s_err": s / np.sqrt(2.0 * (n - 1)) if n > 1 else 0.0,
         "fit_window": np.array([w_lo, w_hi]),
         "fit_points": int(n),
+        "fit_method": "moments",
         "fit_gaussian": 0,
+        "fit_chi2_red": float("nan"),
+        "f_std": f_std,
+        "fit_valid": 0,
+        "fit_reason": "; ".join(reasons),
+    }
+
+
+def depth_normalised_forces(packing, contacts, slab: float = SLAB_WIDTH) -> dict:
+    """Forces normalised by the mean force at their depth (protocol iii, under gravity).
+
+    The contacts are binned by the height z of their midpoint (z_i + z_j) / 2 in slabs of
+    width `slab` from the lowest midpoint up, and each force is divided by the mean force of
+    its slab, so that P(f) shows the heterogeneity at one depth, not the pressure gradient.
+    Only backbone contacts (both ends non-rattlers, rattlers removed iteratively) enter.
+
+    Args:
+        packing: the Packing (z is axis 2, not periodic under gravity).
+        contacts: its forcehet.Contacts, or a dict / tuple with i, j, force (a store
+            record's contacts_arrays; the rattlers are then found from i, j).
+        slab: slab width in d0, > 0.
+
+    Returns:
+        dict: "f" (C_b,) F / <F>_slab; "z_mid" (C_b,) midpoint heights (d0);
+        "slab_edges" (S + 1,) d0; "slab_mean_force" (S,) k d0 (NaN for empty slabs);
+        "slab_counts" (S,) contacts per slab.
+    """
+    from forcehet import _core
+    from forcehet.system.contact_network import MIN_CONTACTS, Contacts, contact_arrays
+    from forcehet.system.packing import Packing
+
+    if not isinstance(packing, Packing):
+        raise ValueError(f"packing must be a forcehet.Packing, got {type(packing).__name__}")
+    slab = real_number(slab, "slab", low=0.0, low_open=True)
+    if isinstance(contacts, Contacts):
+        keep = np.asarray(contacts.backbone, dtype=bool)
+        i, j = np.asarray(contacts.i)[keep], np.asarray(contacts.j)[keep]
+        force = np.asarray(contacts.force)[keep]
+    else:
+        arr = contact_arrays(contacts, packing.n)
+        if arr is None:
+            raise ValueError("contacts: need the contacts (i, j, force) of the packing")
+        rattlers = np.asarray(_core.rattlers(arr["i"], arr["j"], packing.n, MIN_CONTACTS))
+        keep = ~(rattlers[arr["i"]] | rattlers[arr["j"]])
+        i, j, force = arr["i"][keep], arr["j"][keep], arr["force"][keep]
+    force = _positive_forces(force)
+    if force.size == 0:
+        raise ValueError("contacts: no backbone contact to normalise")
+    z = np.asarray(packing.positions)[:, 2]
+    z_mid = 0.5 * (z[i] + z[j])
+    z0 = float(z_mid.min())
+    idx = np.floor((z_mid - z0) / slab).astype(np.int64)
+    n_slab = int(idx.max()) + 1
+    counts = np.bincount(idx, minlength=n_slab)
+    sums = np.bincount(idx, weights=force, minlength=n_slab)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
+    return {
+        "f": force / mean[idx],
+        "z_mid": z_mid,
+        "slab_edges": z0 + slab * np.arange(n_slab + 1),
+        "slab_mean_force": mean,
+        "slab_counts": counts,
     }
 
 

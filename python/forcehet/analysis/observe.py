@@ -8,6 +8,7 @@ from forcehet.analysis._common import as_contacts
 from forcehet.analysis.angles import THETA_BINS, contact_angles
 from forcehet.analysis.coordination import coordination
 from forcehet.analysis.force_distribution import force_distribution, gaussian_peak_fit
+from forcehet.analysis.order import order_parameters
 from forcehet.analysis.rdf import radial_distribution
 from forcehet.analysis.stress import particle_pressure
 from forcehet.system.evaluation import evaluate
@@ -39,7 +40,12 @@ def observe(
         forces: "forces" (C_b,) backbone contact forces F (k d0), "f_mean" <F> over them
         (per configuration), "pf_lin_centres", "pf_lin_density", "pf_log_centres",
         "pf_log_density" (P(f) per unit f, unit area), "f_peak", "f_peak_err", "s", "s_err",
-        "fit_window" (2,), "fit_points", "fit_gaussian" (see force_distribution);
+        "fit_window" (2,), "fit_points", "fit_method", "fit_gaussian", "fit_chi2_red",
+        "f_std", "fit_valid", "fit_reason" (the per-configuration peak fit with its goodness
+        and validity, see force_distribution);
+        order (analysis.order): "collinear_fraction" (theta >= "collinear_threshold"
+        degrees), "q6" (N,), "q6_mean", "q6_global", "crystalline_fraction",
+        "n_neighbours_mean", "fcc_bragg", "ordered" (1 or 0, analysis.order.ordered);
         stress and energy: "pressure" (1/3V) sum over all contacts F r (k / d0),
         "pressure_backbone" the same over backbone contacts, "energy" E (k d0^2),
         "energy_per_particle" E / N, "particle_pressure" (N,) p_i (0 for rattlers);
@@ -80,7 +86,12 @@ def observe(
                 "s_err": 0.0,
                 "fit_window": np.array([1.0, 1.0]),
                 "fit_points": 1,
+                "fit_method": "moments",
                 "fit_gaussian": 0,
+                "fit_chi2_red": np.nan,
+                "f_std": 0.0,
+                "fit_valid": 0,
+                "fit_reason": "a single contact force",
             }
         )
     else:
@@ -97,8 +108,14 @@ def observe(
             s_err=np.nan,
             fit_window=np.array([np.nan, np.nan]),
             fit_points=0,
+            fit_method="none",
             fit_gaussian=0,
+            fit_chi2_red=np.nan,
+            f_std=np.nan,
+            fit_valid=0,
+            fit_reason="no contact force",
         )
+    out.update(order_parameters(packing, c))
     ev = evaluate(packing)
     out["pressure"] = float(np.trace(ev["virial"]) / (3.0 * packing.volume))
     pp = particle_pressure(packing, c)
