@@ -1,7 +1,8 @@
 """The study's ten figures, drawn from a store alone (no recomputation).
 
-`draw_all(store, out)` writes fig01..fig10 as PNG and PDF and returns their paths and the
-fitted numbers the summary reports.
+`draw_all(store, out)` writes fig01..fig10 and the ordered fraction of realisations as PNG
+and PDF and returns their paths and the fitted numbers the summary reports. Drawing uses
+Figure objects on their own Agg canvas: no global matplotlib backend is selected.
 """
 
 from __future__ import annotations
@@ -12,7 +13,18 @@ from pathlib import Path
 from forcehet.figures.data import StudyData
 from forcehet.figures.dynamics import fig7, fig8
 from forcehet.figures.forces import fig4, fig5, peak_table
-from forcehet.figures.structure import delta_z_table, fig1, fig2, fig3, fig6, weak_regime_slope
+from forcehet.figures.structure import (
+    delta_z_states,
+    delta_z_table,
+    fig1,
+    fig2,
+    fig3,
+    fig6,
+    fig_ordered_fraction,
+    ordered_fraction_table,
+    weak_regime_slope,
+)
+from forcehet.figures.style import style
 from forcehet.figures.vibrations import fig9, fig10, relative_table
 
 log = logging.getLogger(__name__)
@@ -34,9 +46,11 @@ def draw_all(store, out) -> dict:
         ("fig8", fig8),
         ("fig9", fig9),
         ("fig10", fig10),
+        ("fig_ordered_fraction", fig_ordered_fraction),
     ):
         try:
-            result = fn(data, out)
+            with style():
+                result = fn(data, out)
         except (KeyError, ValueError, IndexError) as err:
             log.warning("%s not drawn: %s", name, err)
             skipped.append((name, str(err)))
@@ -49,8 +63,11 @@ def draw_all(store, out) -> dict:
 
 __all__ = [
     "StudyData",
+    "delta_z_states",
     "delta_z_table",
     "draw_all",
+    "fig_ordered_fraction",
+    "ordered_fraction_table",
     "peak_table",
     "relative_table",
     "weak_regime_slope",

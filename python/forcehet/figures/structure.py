@@ -1,9 +1,13 @@
-"""Figures 1, 2, 3 and 6: coordination and contact angles (protocols i and ii)."""
+"""Figures 1, 2, 3 and 6: coordination and contact angles (protocols i and ii).
+
+Strong disorder is bistable (a realisation ends ordered or amorphous): delta z is drawn per
+realisation, coloured by its state, and P(theta) per state, never as one mean of both."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from forcehet.figures.states import STATES, split, state_of
 from forcehet.figures.style import figure, label_colours, save
 from forcehet.protocols.labels import LABELS, WEAK_LABELS
 
@@ -28,23 +32,65 @@ def delta_z_table(data, group: str) -> dict:
     }
 
 
+def delta_z_states(data, group: str) -> dict:
+    """label -> {"delta_N", "values": [(delta z, state) per realisation], and per state
+    present: {"mean", "err", "n"}} (err the standard error over that state's seeds)."""
+    out = {}
+    for lab in data.labels(group):
+        if lab not in LABELS:
+            continue
+        values = [
+            (float(r.observables["delta_z"]), state_of(data, r)) for r in data.records(group, lab)
+        ]
+        row = {"delta_N": LABELS[lab], "values": values}
+        for st in STATES:
+            v = np.array([d for d, s in values if s == st])
+            if v.size:
+                err = float(v.std(ddof=1) / np.sqrt(v.size)) if v.size > 1 else 0.0
+                row[st] = {"mean": float(v.mean()), "err": err, "n": int(v.size)}
+        out[lab] = row
+    return out
+
+
 def slope_through_zero(x, y) -> tuple:
-    """Least-squares slope of y = a x and its R^2 (about the mean of y)."""
+    """Least-squares slope of y = a x, its standard error and R^2 (about the mean of y)."""
     x, y = np.asarray(x, float), np.asarray(y, float)
     a = float(x @ y / (x @ x))
     ss_res = float(np.sum((y - a * x) ** 2))
     ss_tot = float(np.sum((y - y.mean()) ** 2))
-    return a, 1.0 - ss_res / ss_tot if ss_tot > 0 else 1.0
+    err = float(np.sqrt(ss_res / max(x.size - 1, 1) / (x @ x))) if x.size > 1 else float("nan")
+    return a, err, 1.0 - ss_res / ss_tot if ss_tot > 0 else 1.0
 
 
 def weak_regime_slope(data, group: str) -> dict:
-    """Fit delta z = a delta N / N through zero over C1..C7 (the study's Eq. 2)."""
-    table = delta_z_table(data, group)
-    weak = [table[lab] for lab in WEAK_LABELS if lab in table]
-    if len(weak) < 2:
-        return {"slope": float("nan"), "r2": float("nan"), "labels": 0}
-    a, r2 = slope_through_zero([w[0] for w in weak], [w[1] for w in weak])
-    return {"slope": a, "r2": r2, "labels": len(weak)}
+    """Fit delta z = a delta N / N through zero over C1..C7 (the study's Eq. 2), on every
+    realisation (one point each); "amorphous_points" counts those classified amorphous."""
+    table = delta_z_states(data, group)
+    pts = [
+        (table[lab]["delta_N"], dz, st)
+        for lab in WEAK_LABELS
+        if lab in table
+        for dz, st in table[lab]["values"]
+    ]
+    labels = sum(1 for lab in WEAK_LABELS if lab in table)
+    if labels < 2:
+        return {
+            "slope": float("nan"),
+            "slope_err": float("nan"),
+            "r2": float("nan"),
+            "labels": labels,
+            "points": len(pts),
+            "amorphous_points": 0,
+        }
+    a, err, r2 = slope_through_zero([p[0] for p in pts], [p[1] for p in pts])
+    return {
+        "slope": a,
+        "slope_err": err,
+        "r2": r2,
+        "labels": labels,
+        "points": len(pts),
+        "amorphous_points": sum(1 for p in pts if p[2] == "amorphous"),
+    }
 
 
 def _pz_panel(ax, data, group, extra_groups=(), labels=None):
@@ -75,11 +121,14 @@ def fig1(data, out):
 
 
 def _dz_panel(ax, data, group):
-    table = delta_z_table(data, group)
-    dn = np.array([t[0] for t in table.values()])
-    dz = np.array([t[1] for t in table.values()])
-    err = np.array([t[2] for t in table.values()])
-    ax.errorbar(dn, dz, yerr=err, fmt="o", ms=3, label="mean over realisations")
+    table = delta_z_states(data, group)
+    marks = {"ordered": ("o", "C0"), "amorphous": ("x", "C3")}
+    for st in STATES:
+        pts = [(row["delta_N"], dz) for row in table.values() for dz, s in row["values"] if s == st]
+        if pts:
+            x, y = np.array(pts).T
+            m, c = marks[st]
+            ax.plot(x, y, m, ms=3, color=c, ls="none", label=f"{st} ({len(pts)} realisations)")
     fit = weak_regime_slope(data, group)
     if np.isfinite(fit["slope"]):
         x = np.linspace(0, max(LABELS[lab] for lab in WEAK_LABELS), 20)
@@ -87,7 +136,7 @@ def _dz_panel(ax, data, group):
             x,
             fit["slope"] * x,
             "k--",
-            label=f"C1-C7: delta z = {fit['slope']:.1f} delta N/N (R^2 = {fit['r2']:.3f})",
+            label=(f"C1-C7: delta z = ({fit['slope']:.1f} +- {fit['slope_err']:.1f}) delta N/N"),
         )
     ax.set_xlabel(r"$\delta N / N$")
     ax.set_ylabel(r"$\delta z = 12 - z$")
@@ -111,11 +160,15 @@ def mean_theta(observables: list) -> tuple:
 
 
 def _theta_panel(ax, data, group, labels_styles):
+    """P(theta) of each label, one curve per state (mean over that state's realisations);
+    the label's own line style, the state's colour; the legend gives the count per state."""
+    colours = {"ordered": "C0", "amorphous": "C3"}
     for lab, style in labels_styles:
-        obs = data.observables(group, lab)
-        if obs:
-            t, p = mean_theta(obs)
-            ax.plot(t, p, style, label=lab)
+        states = split(data, group, lab)
+        total = sum(len(v) for v in states.values())
+        for st, recs in states.items():
+            t, p = mean_theta([r.observables for r in recs])
+            ax.plot(t, p, style, color=colours[st], label=f"{lab} {st} ({len(recs)}/{total})")
     ax.set_xlabel(r"$\theta$ (degrees)")
     ax.set_ylabel(r"$P(\theta)$ (1/degree)")
     ax.set_xlim(40, 180)
@@ -151,3 +204,58 @@ def fig6(data, out):
     pf_panel(ax[1, 2], data, "ii", log=True)
     ax[1, 2].set_title("(e) linear-log")
     return save(fig, out, "fig06_protocol_ii")
+
+
+def ordered_fraction_table(data) -> dict:
+    """(protocol kind, relaxation path) -> label -> (delta N / N, ordered realisations,
+    realisations), over every record of protocols (i) and (ii) the store holds (any group:
+    the MD variants too)."""
+    from forcehet.figures.states import relaxation_path
+
+    out = {}
+    for key in data.keys:
+        rec = data._read(key)
+        kind = rec.metadata.get("kind")
+        if kind not in ("vacancies", "bidisperse"):
+            continue
+        label = (rec.metadata.get("params", {}) or {}).get("label") or key.split("/")[-2]
+        if label not in LABELS:
+            continue
+        row = out.setdefault((kind, relaxation_path(rec)), {})
+        dn, k, n = row.get(label, (LABELS[label], 0, 0))
+        row[label] = (dn, k + (state_of(data, rec) == "ordered"), n + 1)
+    return {path: dict(sorted(row.items(), key=lambda kv: kv[1][0])) for path, row in out.items()}
+
+
+def fig_ordered_fraction(data, out):
+    """The fraction of realisations that end ordered (analysis.order.ordered) against
+    delta N / N, one curve per protocol and relaxation path (minimiser, removal steps)."""
+    table = ordered_fraction_table(data)
+    if not table:
+        raise KeyError("the store holds no configuration of protocols (i) or (ii)")
+    fig, ax = figure()
+    a = ax[0, 0]
+    names = {"vacancies": "(i)", "bidisperse": "(ii)"}
+    for (kind, path), row in sorted(table.items()):
+        x = np.array([v[0] for v in row.values()])
+        k = np.array([v[1] for v in row.values()], float)
+        n = np.array([v[2] for v in row.values()], float)
+        frac = k / n
+        # binomial standard error, with the (k + 1) / (n + 2) estimate keeping it > 0
+        p = (k + 1) / (n + 2)
+        a.errorbar(
+            x,
+            frac,
+            yerr=np.sqrt(p * (1 - p) / n),
+            fmt="-o",
+            ms=3,
+            capsize=2,
+            label=f"{names[kind]} {path} (n = {int(n.min())}-{int(n.max())})",
+        )
+    a.set_xscale("log")
+    a.set_ylim(-0.05, 1.05)
+    a.set_xlabel(r"$\delta N / N$")
+    a.set_ylabel("ordered fraction of realisations")
+    a.set_title("ordered: crystal-like fraction >= 0.5")
+    a.legend()
+    return save(fig, out, "fig_ordered_fraction")

@@ -7,7 +7,14 @@ from pathlib import Path
 
 import numpy as np
 
-from forcehet.figures import delta_z_table, peak_table, relative_table, weak_regime_slope
+from forcehet.figures import (
+    delta_z_states,
+    ordered_fraction_table,
+    peak_table,
+    relative_table,
+    weak_regime_slope,
+)
+from forcehet.figures.states import split
 
 
 def _clean(x):
@@ -24,31 +31,75 @@ def _clean(x):
     return x
 
 
+def _state_means(data, group: str, label: str, names) -> dict:
+    """state -> {name: (mean, standard error)} over that state's realisations, and "n"."""
+    out = {}
+    for st, recs in split(data, group, label).items():
+        row = {"n": len(recs)}
+        for name in names:
+            v = np.array([r.observables[name] for r in recs if name in r.observables], float)
+            if v.size:
+                err = v.std(ddof=1) / np.sqrt(v.size) if v.size > 1 else 0.0
+                row[name] = (float(v.mean()), float(err))
+        out[st] = row
+    return out
+
+
 def collect(data, fits: dict) -> dict:
-    """Every number the summary reports, as a JSON-ready dict."""
+    """Every number the summary reports, as a JSON-ready dict. Bimodal labels are reported
+    per state (ordered / amorphous, analysis.order.ordered); peak fits only when valid, the
+    rejected ones listed with their reason."""
     out = {
         "delta_z": {},
-        "rattler_fraction": {},
+        "states": {},
         "pf_peak": {},
+        "pf_peak_rejected": {},
         "fig2_slope": {},
         "fig10": {"table": relative_table(data), "fits": fits.get("fig10", {})},
+        "ordered_fraction": {
+            f"{kind} {path}": {
+                lab: {"delta_N": v[0], "ordered": v[1], "n": v[2]} for lab, v in row.items()
+            }
+            for (kind, path), row in ordered_fraction_table(data).items()
+        },
         "convergence": {},
     }
-    for group in ("i", "ii", "iii"):
+    names = (
+        "delta_z",
+        "rattler_fraction",
+        "collinear_fraction",
+        "crystalline_fraction",
+        "q6_global",
+    )
+    for group in ("i", "ii", "iii", "amorphous"):
         out["delta_z"][group] = {
-            lab: {"delta_N": v[0], "delta_z": v[1], "err": v[2]}
-            for lab, v in delta_z_table(data, group).items()
+            lab: {
+                "delta_N": row["delta_N"],
+                **{st: row[st] for st in ("ordered", "amorphous") if st in row},
+            }
+            for lab, row in delta_z_states(data, group).items()
         }
-        out["rattler_fraction"][group] = {
-            lab: data.mean(group, lab, "rattler_fraction")[0] for lab in data.labels(group)
+        out["states"][group] = {
+            lab: _state_means(data, group, lab, names) for lab in data.labels(group)
         }
-        out["pf_peak"][group] = peak_table(data, group)
+        table = peak_table(data, group)
+        out["pf_peak"][group] = {
+            lab: {st: f for st, f in row.items() if f["fit_valid"]} for lab, row in table.items()
+        }
+        out["pf_peak_rejected"][group] = {
+            f"{lab} {st}": {
+                "reason": f["fit_reason"],
+                "chi2_red": f["fit_chi2_red"],
+                "s": f["s"],
+                "f_std": f["f_std"],
+            }
+            for lab, row in table.items()
+            for st, f in row.items()
+            if not f["fit_valid"]
+        }
     for group in ("i", "ii"):
         out["fig2_slope"][group] = weak_regime_slope(data, group)
     for lab in data.labels("amorphous"):
-        out["rattler_fraction"].setdefault("amorphous", {})[lab] = data.mean(
-            "amorphous", lab, "rattler_fraction"
-        )[0]
         out.setdefault("amorphous", {})[lab] = {
             "z_mean": data.mean("amorphous", lab, "z_mean"),
             "pressure": data.mean("amorphous", lab, "pressure"),
@@ -79,6 +130,13 @@ def _fmt(x, spec=".4f"):
     return "n/a" if x is None else format(x, spec)
 
 
+def _pm(v, spec=".4f"):
+    """'mean +- err' of a (mean, err) pair, or n/a."""
+    if v is None or v[0] is None:
+        return "n/a"
+    return f"{format(v[0], spec)} +- {_fmt(v[1], spec)}"
+
+
 def write(data, fits: dict, out: Path, header: dict) -> dict:
     """Write out/summary.json and out/summary.md; return the summary dict."""
     s = collect(data, fits)
@@ -95,38 +153,63 @@ def write(data, fits: dict, out: Path, header: dict) -> dict:
     for group, title in (
         ("i", "Protocol (i), vacancies"),
         ("ii", "Protocol (ii), bidisperse"),
-        ("iii", "Protocol (iii), sedimented"),
+        ("iii", "Protocol (iii), sedimented (P(f) per depth slab)"),
+        ("amorphous", "Amorphous A1, A2"),
     ):
         rows = []
-        for lab, v in s["delta_z"][group].items():
-            pk = s["pf_peak"][group].get(lab, {})
-            rows.append(
-                [
-                    lab,
-                    _fmt(v["delta_N"], ".3f"),
-                    _fmt(v["delta_z"]),
-                    _fmt(v["err"]),
-                    _fmt(s["rattler_fraction"][group].get(lab)),
-                    _fmt(pk.get("f_peak")),
-                    _fmt(pk.get("s")),
-                ]
-            )
+        for lab, states in s["states"][group].items():
+            total = sum(v["n"] for v in states.values())
+            for st, v in states.items():
+                pk = s["pf_peak"][group].get(lab, {}).get(st)
+                rows.append(
+                    [
+                        lab,
+                        f"{st} ({v['n']}/{total})",
+                        _pm(v.get("delta_z")),
+                        _pm(v.get("rattler_fraction")),
+                        _pm(v.get("collinear_fraction")),
+                        _pm(v.get("crystalline_fraction")),
+                        _pm((pk["f_peak"], pk["f_peak_err"])) if pk else "no valid fit",
+                        _pm((pk["s"], pk["s_err"])) if pk else "",
+                        _fmt(pk["fit_chi2_red"], ".2f") if pk else "",
+                    ]
+                )
         if rows:
+            header = [
+                "label",
+                "state (n)",
+                "delta z",
+                "rattlers",
+                "collinear",
+                "crystal-like",
+                "f_peak",
+                "s",
+                "chi2_red",
+            ]
+            md += [f"## {title}", "", _md_table(rows, header), ""]
+        rej = s["pf_peak_rejected"][group]
+        if rej:
             md += [
-                f"## {title}",
+                "Rejected peak fits (not shown in the figures):",
                 "",
-                _md_table(rows, ["label", "dN/N", "delta z", "err", "rattlers", "f_peak", "s"]),
+                *[f"- {k}: {v['reason']}" for k, v in rej.items()],
                 "",
             ]
     for group in ("i", "ii"):
         f = s["fig2_slope"][group]
         md.append(
-            f"Fig. 2 ({group}): delta z = {_fmt(f['slope'], '.2f')} delta N/N over "
-            f"C1-C7, R^2 = {_fmt(f['r2'])}."
+            f"Fig. 2 ({group}): delta z = ({_fmt(f['slope'], '.2f')} +- "
+            f"{_fmt(f['slope_err'], '.2f')}) delta N/N over C1-C7 ({f['points']} realisations, "
+            f"{f['amorphous_points']} amorphous), R^2 = {_fmt(f['r2'])}."
+        )
+    md += ["", "## Ordered fraction of realisations", ""]
+    for path, row in s["ordered_fraction"].items():
+        md.append(
+            f"- {path}: " + ", ".join(f"{lab} {v['ordered']}/{v['n']}" for lab, v in row.items())
         )
     md += [
         "",
-        "## Fig. 10 fits (weak regime)",
+        "## Fig. 10 free power-law fits (ordered realisations, weak regime)",
         "",
         "```",
         json.dumps(s["fig10"]["fits"], indent=1),
