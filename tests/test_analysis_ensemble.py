@@ -65,7 +65,11 @@ def test_observe_fcc_reference_values_and_plain_types():
     for key in REQUIRED:
         assert key in out
     for key, value in out.items():
+        if key in ("fit_method", "fit_reason"):  # the fit's labels, stored as strings
+            assert isinstance(value, str), key
+            continue
         assert isinstance(value, (int, float, np.ndarray, np.integer, np.floating)), key
+    assert out["fit_valid"] == 0 and out["fit_method"] == "moments"  # a delta peak
     assert out["pressure"] == pytest.approx(3.8694006206e-3, rel=1e-9)
     assert out["energy_per_particle"] == pytest.approx(2.7996363209e-6, rel=1e-9)
     assert out["f_mean"] == pytest.approx(1.3661713706e-3, rel=1e-9)
