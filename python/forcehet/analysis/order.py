@@ -36,7 +36,7 @@ import numpy as np
 from forcehet import _core
 from forcehet._validate import integer, real_number
 from forcehet.analysis._common import as_contacts
-from forcehet.system.lattice import _cells3
+from forcehet.system.lattice import cell_counts
 from forcehet.system.packing import Packing
 
 #: Threshold angle of a collinear pair of contacts (degrees).
@@ -227,7 +227,7 @@ def fcc_order(packing: Packing, cells) -> float:
     """
     if not isinstance(packing, Packing):
         raise ValueError(f"packing must be a forcehet.Packing, got {type(packing).__name__}")
-    cell = packing.box / np.asarray(_cells3(cells), dtype=float)
+    cell = packing.box / np.asarray(cell_counts(cells), dtype=float)
     g = np.array([[1, 1, 1], [1, 1, -1], [1, -1, 1], [-1, 1, 1], [2, 0, 0], [0, 2, 0], [0, 0, 2]])
     q = 2.0 * np.pi * g / cell[None, :]
     amp = np.zeros(len(q), dtype=np.complex128)

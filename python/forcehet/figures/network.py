@@ -12,9 +12,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import matplotlib
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import Normalize
+from matplotlib.figure import Figure
 
-from forcehet.figures.style import plt
 from forcehet.system.contact_network import contact_arrays
 from forcehet.system.packing import Packing
 
@@ -92,8 +96,8 @@ def draw_force_network(
     pos = _wrapped(packing)
     scale = float(np.mean(force)) if force.size else 1.0
     scale = scale if scale > 0 else 1.0
-    norm = plt.Normalize(0.0, float(force.max()) if force.size else 1.0)
-    colours = plt.get_cmap(cmap)(norm(force))
+    norm = Normalize(0.0, float(force.max()) if force.size else 1.0)
+    colours = matplotlib.colormaps[cmap](norm(force))
     widths = 0.4 + 1.6 * force / scale
     if title is None:
         title = f"N = {packing.n}, phi = {packing.phi:.4f}, {force.size} contacts"
@@ -109,7 +113,9 @@ def draw_force_network(
             raise ValueError(f"slab must be (lo, hi) with hi > lo, got {slab!r}")
         a, b = [k for k in range(3) if k != axis]
         inside = (pos[:, axis] >= lo) & (pos[:, axis] < hi)
-        fig, ax = plt.subplots(figsize=(5.2, 5.2 * packing.box[b] / packing.box[a] + 0.4))
+        fig = Figure(figsize=(5.2, 5.2 * packing.box[b] / packing.box[a] + 0.4))
+        FigureCanvasAgg(fig)
+        ax = fig.subplots()
         discs = [Circle((pos[k, a], pos[k, b]), packing.radii[k]) for k in np.flatnonzero(inside)]
         ax.add_collection(PatchCollection(discs, facecolor="0.9", edgecolor="0.6", lw=0.3))
         shown = inside[i]
@@ -130,7 +136,8 @@ def draw_force_network(
     else:
         from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
-        fig = plt.figure(figsize=(6.0, 5.6))
+        fig = Figure(figsize=(6.0, 5.6))
+        FigureCanvasAgg(fig)
         ax = fig.add_subplot(projection="3d")
         ok = ~rattlers
         ax.scatter(*pos[ok].T, s=4, c="0.6", alpha=0.3, depthshade=False)
@@ -147,10 +154,9 @@ def draw_force_network(
         ax.set_ylabel("$y / d_0$")
         ax.set_zlabel("$z / d_0$")
         ax.set_title(f"{title} ({int(rattlers.sum())} rattlers: red)")
-    mappable = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
+    mappable = ScalarMappable(norm=norm, cmap=cmap)
     fig.colorbar(mappable, ax=ax, shrink=0.8, label=r"$F_{ij}$ ($k d_0$)")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=dpi)
-    plt.close(fig)
     return path

@@ -9,25 +9,16 @@ from forcehet.figures.style import figure, label_colours, save
 from forcehet.protocols.labels import WEAK_LABELS
 
 
-def stored_modes(obs):
-    """The vibrations.normal_modes.Modes of the frequencies a record stores ("omega", zero
-    modes excluded), so that D(omega) comes from the one function Modes.density_of_states
-    (normalised per mode over all 3 N_nr modes)."""
-    from forcehet.vibrations.normal_modes import Modes
+def stored_density_of_states(obs, edges) -> tuple:
+    """(bin centres, D(omega)) of the frequencies a record stores ("omega", zero modes
+    excluded), by the one function vibrations.density_of_states (normalised per mode over
+    all 3 N_nr modes)."""
+    from forcehet.vibrations import density_of_states
 
-    omega = np.asarray(obs["omega"], dtype=float)
     n_nr = int(obs["n"]) - int(obs.get("n_rattlers", 0))
-    return Modes(
-        eigenvalues=omega**2,
-        eigenvectors=None,
-        participation_ratio=np.asarray(obs.get("participation_ratio", np.ones_like(omega))),
-        residual=np.zeros_like(omega),
-        kept=np.ones(n_nr, dtype=bool),
-        n_zero_modes_excluded=3,
-        n_rows=3 * n_nr,
-        solver="stored",
-        factorization=None,
-    )
+    edges = np.asarray(edges, dtype=float)
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    return centres, density_of_states(np.asarray(obs["omega"], dtype=float), 3 * n_nr, edges)
 
 
 def _modes_records(data, group="i"):
@@ -60,10 +51,10 @@ def fig9(data, out, bins: int = 24):
     edges = np.linspace(0.0, top, bins + 1)
     colours = label_colours(recs)
     for lab, o in recs.items():
-        a.plot(*stored_modes(o).density_of_states(edges), color=colours[lab], label=lab)
+        a.plot(*stored_density_of_states(o, edges), color=colours[lab], label=lab)
     if ref is not None and "omega" in ref.observables:
         o = {**ref.observables, "n_rattlers": 0}
-        a.plot(*stored_modes(o).density_of_states(edges), "k--", label="fcc")
+        a.plot(*stored_density_of_states(o, edges), "k--", label="fcc")
     a.set_xlabel(r"$\omega$ ($\sqrt{k/m}$)")
     a.set_ylabel(r"$D(\omega)$ (per mode)")
     a.set_title(r"Protocol (i): low-$\omega$ $D(\omega)$")

@@ -14,9 +14,8 @@ instantaneous temperature drop.
 
 from __future__ import annotations
 
-import numpy as np
-
 from forcehet._validate import as_seed, integer, real_number
+from forcehet.analysis.order import fcc_order
 from forcehet.protocols.registry import protocol
 from forcehet.protocols.result import ProtocolResult, is_jammed
 from forcehet.relax import DEFAULT_FTOL
@@ -24,7 +23,6 @@ from forcehet.relax.md import default_dt, maxwell_boltzmann, quench, run_md
 from forcehet.relax.result import model_params
 from forcehet.system.lattice import cell_counts, fcc, random_packing
 from forcehet.system.model import Model, as_model
-from forcehet.system.packing import Packing
 
 #: Liquid temperature of the glass (k d0^2): about 4x the superheating limit of fcc.
 GLASS_TEMPERATURE = 0.05
@@ -37,19 +35,6 @@ BATH_DAMPING = 0.1
 QUENCH_DAMPING = 0.1
 #: Skin of hot runs (d0): at T ~ 0.01-0.05 the default 0.1 rebuilds the list every 2 steps.
 HOT_SKIN = 0.3
-
-
-def fcc_order(p: Packing, cells) -> float:
-    """Mean Bragg amplitude |(1/N) sum_i exp(i G . x_i)| over the fcc reciprocal vectors
-    G = (2 pi / a)(+-1, +-1, +-1) (four) and (2 pi / a)(2, 0, 0) (three), a the cubic cell of
-    the box p.box / cells: 1 for the perfect crystal, O(1 / sqrt(N)) for a liquid."""
-    cell = p.box / np.asarray(cell_counts(cells), dtype=float)
-    g = np.array([[1, 1, 1], [1, 1, -1], [1, -1, 1], [-1, 1, 1], [2, 0, 0], [0, 2, 0], [0, 0, 2]])
-    q = 2.0 * np.pi * g / cell[None, :]
-    amp = np.zeros(len(q))
-    for s in range(0, p.n, 8192):  # chunks keep the (n, 7) work array small
-        amp = amp + np.exp(1j * p.positions[s : s + 8192] @ q.T).sum(axis=0)
-    return float(np.mean(np.abs(amp)) / p.n)
 
 
 def _check(temperature, time, bath_damping, quench_damping, dt, seed, model):
