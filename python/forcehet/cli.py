@@ -1,14 +1,15 @@
 """The `forcehet` command line.
 
-forcehet reproduce --scale quick|paper [--out DIR] [--workers N] [--scheduler ADDRESS]
+forcehet reproduce --scale tiny|quick|paper [--out DIR] [--workers N] [--scheduler ADDRESS]
 forcehet run PROTOCOL [options] | forcehet run --scene FILE.toml
 forcehet figures STORE [--out DIR]
 forcehet show STORE
 forcehet demo
 
 Bad input (an unknown scale, protocol or label, a store of another version or a corrupted
-file, a folder that cannot be written) ends with a one-line error and exit status 2; nothing
-already stored is lost.
+file, a folder that cannot be written, a record that cannot be written) ends with a one-line
+error and exit status 2; nothing already stored is lost. SIGINT (Ctrl-C) or SIGTERM stops a
+command within seconds, with one line saying what was kept and exit status 130 or 143.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import signal
 import sys
 from pathlib import Path
 
@@ -34,6 +36,51 @@ PROTOCOL_KINDS = (
 
 class UsageError(ValueError):
     """A command-line problem reported as one line with exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors on one line (no usage block) and exit status 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {' '.join(message.split())} (see --help)\n")
+
+
+#: What each scale of `reproduce` is for (the --scale help).
+SCALE_HELP = {
+    "tiny": "seconds; N = 108, for tests and smoke runs, not the study's physics",
+    "quick": "minutes; N = 2048, every figure with the study's trends",
+    "paper": "hours to days; the study's sizes and ensembles",
+}
+
+#: Parameters of `run` (command-line option or scene key) and the Python types they take.
+_RUN_TYPES = {
+    "cells": (int, list),
+    "n": (int,),
+    "label": (str,),
+    "fraction": (int, float),
+    "phi": (int, float),
+    "seed": (int,),
+    "method": (str,),
+}
+_RUN_TYPE_NAMES = {
+    "cells": "an integer or a list of three integers",
+    "n": "an integer",
+    "label": "a string",
+    "fraction": "a number",
+    "phi": "a number",
+    "seed": "an integer",
+    "method": "a string",
+}
+#: The parameters each protocol of `run` cannot do without.
+_RUN_REQUIRED = {
+    "vacancies": ("cells",),
+    "bidisperse": ("cells",),
+    "amorphous": ("n", "phi"),
+    "sediment": (),
+    "sediment_amorphous": ("cells",),
+    "glass": ("n",),
+    "melted_crystal": ("cells",),
+}
 
 
 def _writable_dir(path: str) -> Path:
@@ -66,6 +113,17 @@ def _cmd_demo(args) -> int:
     return 0
 
 
+def _check_scheduler(address: str) -> None:
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        raise UsageError(
+            f"--scheduler {address}: needs the Dask 'distributed' package, which is not "
+            "installed (pip install 'dask[distributed]'); without --scheduler the run uses "
+            "local processes"
+        ) from None
+
+
 def _cmd_reproduce(args) -> int:
     from forcehet.study.plan import SCALES
     from forcehet.study.reproduce import reproduce
@@ -74,6 +132,8 @@ def _cmd_reproduce(args) -> int:
         raise UsageError(f"--scale must be one of {list(SCALES)}, got {args.scale!r}")
     if args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    if args.scheduler is not None:
+        _check_scheduler(args.scheduler)
     out = _writable_dir(args.out)
     s = reproduce(args.scale, out, workers=args.workers, scheduler=args.scheduler, quiet=args.quiet)
     print(f"{len(s['figures']) // 2} figures in {out / 'figures'}; summary in {out / 'summary.md'}")
@@ -95,6 +155,13 @@ def _scene_from_args(args) -> tuple:
         except (OSError, tomllib.TOMLDecodeError) as err:
             raise UsageError(f"--scene {args.scene}: {err}") from None
         kind = scene.pop("protocol", None)
+        if kind is None:
+            raise UsageError(f"--scene {args.scene}: no 'protocol' key")
+        if not isinstance(kind, str):
+            raise UsageError(
+                f"--scene {args.scene}: 'protocol' must be a string, got {type(kind).__name__}"
+            )
+        _check_params(kind, scene, f"--scene {args.scene}: key ")
         return kind, scene
     params = {
         k: v
@@ -109,7 +176,40 @@ def _scene_from_args(args) -> tuple:
         )
         if v is not None
     }
+    _check_params(args.protocol, params, "--")
     return args.protocol, params
+
+
+def _check_params(kind, params: dict, where: str) -> None:
+    """Names and types of the parameters of `run` (before anything is computed)."""
+    if kind not in PROTOCOL_KINDS:
+        raise UsageError(f"protocol must be one of {list(PROTOCOL_KINDS)}, got {kind!r}")
+    for name, value in params.items():
+        if name not in _RUN_TYPES:
+            raise UsageError(f"{where}{name}: unknown parameter; accepted: {list(_RUN_TYPES)}")
+        types = _RUN_TYPES[name]
+        ok = isinstance(value, types) and not isinstance(value, bool)
+        if ok and isinstance(value, list):
+            ok = len(value) == 3 and all(
+                isinstance(c, int) and not isinstance(c, bool) for c in value
+            )
+        if not ok:
+            want = _RUN_TYPE_NAMES[name]
+            raise UsageError(f"{where}{name} must be {want}, got {value!r}")
+    for name in _RUN_REQUIRED[kind]:
+        if name not in params:
+            raise UsageError(f"{where}{name} is required by protocol {kind} (missing)")
+
+
+def _check_store(path: str) -> bool:
+    """Open (or create) the store of `run --store` before computing; returns whether it was
+    created now."""
+    from forcehet.store.results import Store
+
+    existed = Path(path).exists()
+    with Store(path, mode="a"):
+        pass
+    return not existed
 
 
 def _cmd_run(args) -> int:
@@ -118,8 +218,6 @@ def _cmd_run(args) -> int:
     from forcehet.study.plan import Job
 
     kind, params = _scene_from_args(args)
-    if kind not in PROTOCOL_KINDS:
-        raise UsageError(f"protocol must be one of {list(PROTOCOL_KINDS)}, got {kind!r}")
     label = params.get("label")
     if label is not None:
         from forcehet.protocols.labels import LABELS
@@ -128,7 +226,13 @@ def _cmd_run(args) -> int:
             raise UsageError(f"--label must be one of {list(LABELS)}, got {label!r}")
     params.setdefault("seed", 0)
     key = args.key or f"run/{kind}/{label or params.get('fraction', '')}/seed{params['seed']}"
-    rec = run_job(Job(key, kind, params))
+    created = _check_store(args.store) if args.store else False
+    try:
+        rec = run_job(Job(key, kind, params))
+    except BaseException:
+        if created:  # nothing was stored: leave no empty store behind
+            Path(args.store).unlink(missing_ok=True)
+        raise
     obs = rec["observables"]
     print(
         f"{key}: N = {rec['packing'].n}, z = {obs['z_mean']:.4f}, delta z = "
@@ -178,21 +282,47 @@ def _cmd_show(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
+    ap = _Parser(
         prog="forcehet", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    ap.add_argument("--quiet", action="store_true", help="no progress bars, warnings only")
-    ap.add_argument("--verbose", action="store_true", help="debug logging")
+    # --quiet and --verbose before or after the subcommand; SUPPRESS keeps a subcommand that
+    # was not given them from resetting what was given before it.
+    common = argparse.ArgumentParser(add_help=False)
+    for parser, default in ((ap, False), (common, argparse.SUPPRESS)):
+        parser.add_argument(
+            "--quiet", action="store_true", default=default, help="no progress bars, warnings only"
+        )
+        parser.add_argument("--verbose", action="store_true", default=default, help="debug logging")
     sub = ap.add_subparsers(dest="command", required=True)
 
-    r = sub.add_parser("reproduce", help="every configuration, all ten figures, the summary")
-    r.add_argument("--scale", default="quick", help="quick (minutes) or paper (the study's sizes)")
+    from forcehet.study.plan import SCALES
+
+    r = sub.add_parser(
+        "reproduce",
+        parents=[common],
+        help="every configuration, all ten figures, the summary",
+        formatter_class=argparse.RawTextHelpFormatter,
+    )
+    r.add_argument(
+        "--scale",
+        default="quick",
+        choices=SCALES,
+        help="how big (default: quick):\n"
+        + "\n".join(f"  {name}: {SCALE_HELP[name]}" for name in SCALES),
+    )
     r.add_argument("--out", default="results", help="output folder (default: results)")
-    r.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
-    r.add_argument("--scheduler", default=None, help="Dask scheduler address")
+    r.add_argument(
+        "--workers",
+        type=int,
+        default=min(2, os.cpu_count() or 1),
+        help="local worker processes (default: %(default)s)",
+    )
+    r.add_argument(
+        "--scheduler", default=None, help="Dask scheduler address (needs dask[distributed])"
+    )
     r.set_defaults(func=_cmd_reproduce)
 
-    u = sub.add_parser("run", help="one protocol, one configuration")
+    u = sub.add_parser("run", parents=[common], help="one protocol, one configuration")
     u.add_argument("protocol", nargs="?", help=", ".join(PROTOCOL_KINDS))
     u.add_argument("--scene", help="a TOML file with protocol = ... and its parameters")
     u.add_argument("--cells", type=int)
@@ -202,20 +332,24 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--phi", type=float)
     u.add_argument("--seed", type=int)
     u.add_argument("--method", choices=["fire", "cg", "md"])
-    u.add_argument("--store", help="HDF5 store to add the result to")
+    u.add_argument("--store", help="HDF5 store to add the result to (checked before the run)")
     u.add_argument("--key", help="store key (default derived from the parameters)")
     u.set_defaults(func=_cmd_run)
 
-    f = sub.add_parser("figures", help="redraw the figures from a store without recomputing")
+    f = sub.add_parser(
+        "figures", parents=[common], help="redraw the figures from a store without recomputing"
+    )
     f.add_argument("store")
     f.add_argument("--out", default=None)
     f.set_defaults(func=_cmd_figures)
 
-    s = sub.add_parser("show", help="list what a store holds")
+    s = sub.add_parser("show", parents=[common], help="list what a store holds")
     s.add_argument("store")
     s.set_defaults(func=_cmd_show)
 
-    d = sub.add_parser("demo", help="an fcc crystal with vacancies, minimised, summarised")
+    d = sub.add_parser(
+        "demo", parents=[common], help="an fcc crystal with vacancies, minimised, summarised"
+    )
     d.add_argument("--cells", type=int, default=6)
     d.add_argument("--fraction", type=float, default=0.03)
     d.add_argument("--seed", type=int, default=0)
@@ -224,14 +358,39 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _stdout_gone() -> int:
+    # The reader of our stdout has gone (`forcehet show ... | head`): point stdout at
+    # /dev/null so that the interpreter's final flush does not fail again, and end quietly
+    # with the status of a process killed by SIGPIPE.
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    os.close(devnull)
+    return 128 + signal.SIGPIPE
+
+
 def main(argv=None) -> int:
+    from forcehet.study.reproduce import Interrupted
+    from forcehet.study.sweep import Terminated, raise_on_sigterm
+
     args = build_parser().parse_args(argv)
     level = logging.DEBUG if args.verbose else logging.WARNING if args.quiet else logging.INFO
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
     try:
-        return args.func(args)
+        with raise_on_sigterm():
+            status = args.func(args)
+            sys.stdout.flush()  # a closed pipe shows here, not at exit
+        return status
+    except BrokenPipeError:
+        return _stdout_gone()
+    except Interrupted as stop:
+        print(f"forcehet: {stop}", file=sys.stderr)
+        return 128 + stop.signum
+    except (KeyboardInterrupt, Terminated) as stop:
+        signum = getattr(stop, "signum", signal.SIGINT)
+        print(f"forcehet: interrupted by {signal.Signals(signum).name}", file=sys.stderr)
+        return 128 + signum
     except (ValueError, OSError) as err:
-        print(f"forcehet: error: {err}", file=sys.stderr)
+        print(f"forcehet: error: {' '.join(str(err).split())}", file=sys.stderr)
         return 2
 
 

@@ -3,7 +3,10 @@ summary, from one command. Re-running skips what the store already holds."""
 
 from __future__ import annotations
 
+import contextlib
 import logging
+import signal
+import threading
 import time
 from datetime import datetime, timezone
 from pathlib import Path
@@ -13,7 +16,7 @@ import numpy as np
 from forcehet import __version__
 from forcehet.study.plan import jobs as plan_jobs
 from forcehet.study.plan import scale as get_scale
-from forcehet.study.sweep import run_jobs
+from forcehet.study.sweep import Terminated, run_jobs
 
 log = logging.getLogger(__name__)
 
@@ -44,6 +47,71 @@ def _cost_estimate(job) -> float:
     return _KIND_COST.get(job.kind, 1.0) * n
 
 
+class Interrupted(BaseException):
+    """A reproduction stopped by SIGINT or SIGTERM; what was stored is kept.
+
+    Attributes: signum (the signal), stored and total (configurations of the plan in the store
+    and in the plan), path (the store), drawing (stopped while drawing the figures).
+    """
+
+    def __init__(self, signum: int, stored: int, total: int, path, drawing: bool = False):
+        self.signum, self.stored, self.total, self.path = signum, stored, total, Path(path)
+        self.drawing = drawing
+        if drawing:
+            msg = (
+                f"interrupted while drawing: {stored} of {total} configurations stored in "
+                f"{path}; forcehet figures {path} draws them"
+            )
+        else:
+            msg = (
+                f"interrupted: {stored} of {total} configurations stored in {path}; "
+                "run again to continue"
+            )
+        super().__init__(msg)
+
+
+class WriteFailed(ValueError):
+    """A record could not be written (full disk, permissions, a damaged store): the run
+    stopped at once; what was stored before is kept."""
+
+
+def _one_line(err: BaseException) -> str:
+    return " ".join(str(err).split()) or type(err).__name__
+
+
+def _root_cause(err: BaseException) -> BaseException:
+    """The first OSError or ValueError down the chain of causes (HDF5 wraps an OSError of its
+    file driver in SystemErrors), else err itself."""
+    seen, e = set(), err
+    found = None
+    while e is not None and id(e) not in seen:
+        seen.add(id(e))
+        if isinstance(e, (OSError, ValueError)):
+            found = e
+        e = e.__cause__ or e.__context__
+    return found if found is not None else err
+
+
+@contextlib.contextmanager
+def _signals_deferred():
+    """SIGINT and SIGTERM received within the block act at its end (a record is stored whole
+    and counted, or not at all)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    got = []
+    old = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    for s in old:
+        signal.signal(s, lambda signum, frame: got.append(signum))
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+        if got:
+            signal.raise_signal(got[0])  # now, with the handler that was in force
+
+
 def compute(
     store_path: Path,
     scale_name: str,
@@ -53,33 +121,58 @@ def compute(
     quiet: bool = False,
     only=None,
 ) -> int:
-    """Run the jobs of the scale that the store does not hold yet; returns how many ran."""
+    """Run the jobs of the scale that the store does not hold yet; returns how many ran.
+
+    Raises:
+        Interrupted: SIGINT (KeyboardInterrupt) or SIGTERM (:class:`Terminated`, with
+            :func:`forcehet.study.sweep.raise_on_sigterm`) stopped the run: jobs not started
+            are cancelled, running workers terminated, every record written is kept.
+        WriteFailed: a record could not be written; the run stopped at once.
+        StoreError: the store cannot be opened (before anything is computed).
+    """
     from forcehet.store.results import Store
 
-    todo = plan_jobs(get_scale(scale_name))
+    plan = plan_jobs(get_scale(scale_name))
     if only:
-        todo = [j for j in todo if any(j.key.startswith(p) for p in only)]
+        plan = [j for j in plan if any(j.key.startswith(p) for p in only)]
     with Store(store_path, mode="a") as store:
-        todo = [j for j in todo if j.key not in store]
-    # Longest first, so that the pool does not end waiting on one slow job.
-    todo.sort(key=_cost_estimate, reverse=True)
-    log.info("%d configurations to compute", len(todo))
-    bar = _progress(len(todo), quiet, f"reproduce {scale_name}")
-    done = 0
-    for job, rec in run_jobs(todo, workers=workers, scheduler=scheduler):
-        with Store(store_path, mode="a") as store:
-            store.write(
-                job.key,
-                packing=rec["packing"],
-                contacts=rec["contacts"],
-                observables=rec["observables"],
-                relaxation=rec["relaxation"],
-                metadata={**rec["metadata"], "scale": scale_name},
-            )
-        done += 1
-        bar.update(1)
-        bar.set_postfix_str(job.key)
-    bar.close()
+        todo = [j for j in plan if j.key not in store]
+        before = len(plan) - len(todo)
+        # Longest first, so that the pool does not end waiting on one slow job.
+        todo.sort(key=_cost_estimate, reverse=True)
+        log.info("%d configurations to compute", len(todo))
+        bar = _progress(len(todo), quiet, f"reproduce {scale_name}")
+        done = 0
+        try:
+            with contextlib.closing(
+                run_jobs(todo, workers=workers, scheduler=scheduler)
+            ) as results:
+                for job, rec in results:
+                    try:
+                        with _signals_deferred():
+                            store.write(
+                                job.key,
+                                packing=rec["packing"],
+                                contacts=rec["contacts"],
+                                observables=rec["observables"],
+                                relaxation=rec["relaxation"],
+                                metadata={**rec["metadata"], "scale": scale_name},
+                            )
+                    except Exception as err:
+                        raise WriteFailed(
+                            f"{store_path}: cannot store {job.key}: "
+                            f"{_one_line(_root_cause(err))}; "
+                            f"{before + done} of {len(plan)} configurations stored, the run "
+                            "stopped"
+                        ) from err
+                    done += 1
+                    bar.update(1)
+                    bar.set_postfix_str(job.key)
+        except (KeyboardInterrupt, Terminated) as stop:
+            signum = getattr(stop, "signum", signal.SIGINT)
+            raise Interrupted(signum, before + done, len(plan), store_path) from None
+        finally:
+            bar.close()
     return done
 
 
@@ -114,4 +207,9 @@ def reproduce(
         "wall_time": time.perf_counter() - t0,
         "workers": workers,
     }
-    return draw(out / STORE_NAME, out, header)
+    try:
+        return draw(out / STORE_NAME, out, header)
+    except (KeyboardInterrupt, Terminated) as stop:
+        total = len(plan_jobs(get_scale(scale_name)))
+        signum = getattr(stop, "signum", signal.SIGINT)
+        raise Interrupted(signum, total, total, out / STORE_NAME, drawing=True) from None
