@@ -75,8 +75,8 @@ def _stored(path: Path) -> int:
 
 
 def _start(out: Path, tag: str, workers: int, preexec_fn=None) -> subprocess.Popen:
-    cmd = [sys.executable, "-m", "forcehet.cli", "reproduce", "--scale", "tiny"]
-    cmd += ["--out", str(out), "--workers", str(workers), "--quiet"]
+    cmd = [sys.executable, "-m", "forcehet.cli", "--quiet", "reproduce", "--scale", "tiny"]
+    cmd += ["--out", str(out), "--workers", str(workers)]
     return subprocess.Popen(
         cmd,
         env=_env(tag),

@@ -201,14 +201,16 @@ def _check_params(kind, params: dict, where: str) -> None:
             raise UsageError(f"{where}{name} is required by protocol {kind} (missing)")
 
 
-def _check_store(path: str) -> bool:
-    """Open (or create) the store of `run --store` before computing; returns whether it was
-    created now."""
+def _check_store(path: str, key: str) -> bool:
+    """Open (or create) the store of `run --store` and check that `key` is free, before
+    computing; returns whether the store was created now."""
     from forcehet.store.results import Store
 
     existed = Path(path).exists()
-    with Store(path, mode="a"):
-        pass
+    with Store(path, mode="a") as store:
+        taken = key in store
+    if taken:
+        raise UsageError(f"--store {path}: already holds {key}; give another --key")
     return not existed
 
 
@@ -226,7 +228,7 @@ def _cmd_run(args) -> int:
             raise UsageError(f"--label must be one of {list(LABELS)}, got {label!r}")
     params.setdefault("seed", 0)
     key = args.key or f"run/{kind}/{label or params.get('fraction', '')}/seed{params['seed']}"
-    created = _check_store(args.store) if args.store else False
+    created = _check_store(args.store, key) if args.store else False
     try:
         rec = run_job(Job(key, kind, params))
     except BaseException:
