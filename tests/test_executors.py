@@ -119,8 +119,9 @@ def dask_cluster(tmp_path):
         procs.append(
             subprocess.Popen(
                 [
-                    "dask",
-                    "scheduler",
+                    sys.executable,  # `dask scheduler`, with this interpreter
+                    "-m",
+                    "distributed.cli.dask_scheduler",
                     "--host",
                     "127.0.0.1",
                     "--port",
@@ -142,8 +143,9 @@ def dask_cluster(tmp_path):
         procs.append(
             subprocess.Popen(
                 [
-                    "dask",
-                    "worker",
+                    sys.executable,  # `dask worker`
+                    "-m",
+                    "distributed.cli.dask_worker",
                     "--scheduler-file",
                     str(scheduler_file),
                     "--nworkers",
