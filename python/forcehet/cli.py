@@ -283,6 +283,36 @@ def _cmd_show(args) -> int:
     return 0
 
 
+def _cmd_view(args) -> int:
+    from forcehet.figures.network import draw_force_network
+    from forcehet.store.results import Store
+    from forcehet.system.contact_network import contacts
+
+    if not Path(args.store).is_file():
+        raise UsageError(f"store {args.store}: no such file")
+    with Store(args.store, mode="r") as store:
+        if not store.has(args.key):
+            raise UsageError(f"store {args.store}: no configuration {args.key!r} (see `show`)")
+        packing = store.read(args.key).packing
+    out = Path(args.out or f"{args.key.replace('/', '_')}.png")
+    _writable_dir(str(out.parent))
+    draw_force_network(packing, contacts(packing), out, view=args.view)
+    print(f"force network of {args.key} in {out}")
+    return 0
+
+
+def _cmd_validate(args) -> int:
+    from forcehet.study.validation import write_report
+
+    if not Path(args.store).is_file():
+        raise UsageError(f"store {args.store}: no such file")
+    out = Path(args.out or Path(args.store).parent / "validation.md")
+    _writable_dir(str(out.parent))
+    report = write_report(Path(args.store), out, command=f"forcehet validate {args.store}")
+    print(f"validation report in {out} ({len(report.get('claims', report))} claims)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = _Parser(
         prog="forcehet", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -348,6 +378,22 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("show", parents=[common], help="list what a store holds")
     s.add_argument("store")
     s.set_defaults(func=_cmd_show)
+
+    v = sub.add_parser(
+        "view", parents=[common], help="draw a stored packing's force network to a PNG"
+    )
+    v.add_argument("store")
+    v.add_argument("key", help="a configuration key, as `forcehet show` lists them")
+    v.add_argument("--out", default=None, help="image path (default KEY.png)")
+    v.add_argument("--view", default="slab", choices=["slab", "3d"])
+    v.set_defaults(func=_cmd_view)
+
+    w = sub.add_parser(
+        "validate", parents=[common], help="the study's claims against a store, as Markdown"
+    )
+    w.add_argument("store")
+    w.add_argument("--out", default=None, help="report path (default STORE's folder)")
+    w.set_defaults(func=_cmd_validate)
 
     d = sub.add_parser(
         "demo", parents=[common], help="an fcc crystal with vacancies, minimised, summarised"
