@@ -15,7 +15,7 @@ import pytest
 
 import forcehet as fh
 from forcehet.store import FORMAT_VERSION, Store, StoreError
-from forcehet.store import journal as store_journal
+from forcehet.store import files as store_files
 
 PYTHON_DIR = os.path.dirname(os.path.dirname(os.path.abspath(fh.__file__)))
 
@@ -55,11 +55,31 @@ WRITER_SOURCE = RECORD_SOURCE + textwrap.dedent(
         while True:
             key = f"run/k{i:05d}"
             if key not in store:
+                print("start", i, flush=True)
                 store.write(key, **make_record(i))
                 print("wrote", i, flush=True)
             i += 1
     """
 )
+
+
+def temp_files(path: str) -> list[str]:
+    """The temporary files (writes in progress or left by killed writers) of a store."""
+    folder = str(path) + ".records"
+    return sorted(n for n in os.listdir(folder) if n.endswith(store_files.TMP_SUFFIX))
+
+
+def age_temp_files(path: str) -> None:
+    """Make the temporary files of a store look older than files.STALE_AFTER."""
+    old = time.time() - 10 * store_files.STALE_AFTER
+    for name in temp_files(path):
+        os.utime(os.path.join(str(path) + ".records", name), (old, old))
+
+
+def n_keys_of(said: list[str]) -> int:
+    """The configuration number of the last "start i" line in a writer's output."""
+    starts = [line for line in said if line.startswith("start")]
+    return int(starts[-1].split()[1]) if starts else -1
 
 
 def check_complete(store: Store, key: str) -> None:
@@ -174,11 +194,11 @@ def test_keys_prefix_membership_and_overwrite(tmp_path):
         s.write("vac/C1/seed0", packing=q, overwrite=True)
         assert s.read("vac/C1/seed0").packing.n == q.n
         assert s.read("vac/C1/seed1").packing.n == p.n
-        # a failed write leaves the file as it was: no journal, the same keys
+        # a failed write leaves the store as it was: no temporary file, the same keys
         with pytest.raises(StoreError, match="cannot store"):
             s.write("vac/C3/seed0", packing=p, observables={"bad": object()})
         assert "vac/C3/seed0" not in s and len(s) == 4
-        assert not os.path.exists(store_journal.journal_path(s.path))
+        assert temp_files(s.path) == []
 
 
 def test_bad_contacts_are_refused(tmp_path):
@@ -259,14 +279,15 @@ def test_provenance_fields():
 
 
 def _kill_points_child(path: str, key: str | None, point: int) -> None:
-    """In a forked child: write key, SIGKILLing ourselves just before I/O call number point."""
+    """In a forked child: write key, SIGKILLing ourselves just before I/O call number point
+    (every file operation of the store goes through forcehet.store.files.os)."""
     count = [0]
-    real_os = store_journal.os
+    real_os = store_files.os
 
     class KillingOs:
         def __getattr__(self, name):
             fn = getattr(real_os, name)
-            if name not in ("pwrite", "ftruncate", "fsync", "unlink", "open"):
+            if name not in ("open", "write", "fsync", "replace", "link", "unlink", "rename"):
                 return fn
 
             def wrapped(*args, **kwargs):
@@ -277,14 +298,7 @@ def _kill_points_child(path: str, key: str | None, point: int) -> None:
 
             return wrapped
 
-    def killing_open(*args, **kwargs):
-        if count[0] == point:
-            real_os.kill(real_os.getpid(), signal.SIGKILL)
-        count[0] += 1
-        return open(*args, **kwargs)
-
-    store_journal.os = KillingOs()
-    store_journal.open = killing_open  # the journal file itself
+    store_files.os = KillingOs()
     with Store(path) as s:
         if key is not None:
             s.write(key, **make_record(int(key.rsplit("k", 1)[1])))
@@ -303,13 +317,17 @@ def test_kill_at_every_io_point_of_a_write(tmp_path):
         with Store(path, "r") as s:
             before = s.keys()
         completed = _run_killed(path, key, point)
-        with Store(path, "r") as s:  # rolls back the journal, if any
+        with Store(path, "r") as s:  # nothing to recover: readers ignore temporary files
             keys = s.keys()
             assert keys in (before, sorted([*before, key]))
             for k in keys:
                 check_complete(s, k)
-        assert not os.path.exists(store_journal.journal_path(path))
+        # What a killed writer leaves is removed by the next writer once it is stale.
+        age_temp_files(path)
+        Store(path).close()
+        assert temp_files(path) == []
         point += 1
+    print(f"{point} kill points")
     assert point > 8  # the write had that many kill points: the test reached them all
 
 
@@ -340,6 +358,7 @@ def test_kill_at_every_io_point_of_the_creation(tmp_path):
             s.write("run/k00000", **make_record(0))
             check_complete(s, "run/k00000")
         point += 1
+    print(f"{point} kill points")
     assert point > 5
 
 
@@ -356,6 +375,7 @@ def test_sigkill_at_random_moments(tmp_path, mode, rounds):
     env = {**os.environ, "PYTHONPATH": PYTHON_DIR}
     rng = np.random.default_rng(2026)
     inside_a_write = 0
+    temp_left = 0
     n_keys = 0
     for r in range(rounds):
         proc = subprocess.Popen(
@@ -367,12 +387,17 @@ def test_sigkill_at_random_moments(tmp_path, mode, rounds):
         assert proc.stdout.readline().strip() == "ready"
         # After one committed write (so that every round makes progress, whatever the load),
         # kill at a random moment of the following writes.
+        assert proc.stdout.readline().startswith("start")
         assert proc.stdout.readline().startswith("wrote")
         time.sleep(rng.uniform(0.0, 0.15))
         proc.send_signal(signal.SIGKILL)
         proc.wait()
+        said = proc.stdout.read().split("\n")
         proc.stdout.close()
-        inside_a_write += os.path.exists(store_journal.journal_path(path))
+        # killed inside a write: the last thing the writer said is that it began one
+        inside_a_write += [line for line in said if line][-1:] == [f"start {n_keys_of(said)}"]
+        temp_left += len(temp_files(path)) > 0  # killed while its file was being written
+        age_temp_files(path)  # the next writer removes what it left
         # Every record is checked after every kill; in the long run (slow) the old ones every
         # 25th kill only and at the end, since checking them all each time grows as rounds^2.
         full = rounds <= 50 or r % 25 == 0 or r == rounds - 1
@@ -384,12 +409,15 @@ def test_sigkill_at_random_moments(tmp_path, mode, rounds):
         assert keys == [f"run/k{i:05d}" for i in range(len(keys))]
         n_keys = len(keys)
     assert n_keys >= rounds  # each round committed at least one write
-    assert inside_a_write > 0  # some kills did land inside a write (a journal was left)
-    print(f"{mode}: {rounds} kills, {inside_a_write} inside a write, {n_keys} records")
+    assert inside_a_write > 0  # some kills did land inside a write (a temporary file was left)
+    print(
+        f"{mode}: {rounds} kills, {inside_a_write} inside a write ({temp_left} left a temporary "
+        f"file), {n_keys} records"
+    )
 
 
 def test_two_processes_write_one_store(tmp_path):
-    """flock serialises writers: all records of both processes are there and complete."""
+    """Two writers at once: all records of both processes are there and complete."""
     path = str(tmp_path / "s.h5")
     Store(path).close()
     pids = []

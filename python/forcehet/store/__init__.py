@@ -1,4 +1,5 @@
-"""The results store: one HDF5 file of configurations, written crash-safely."""
+"""The results store: one HDF5 file per configuration, written crash-safely and checksummed
+(see forcehet.store.results for the design)."""
 
 from forcehet.store.format import FORMAT_VERSION, StoreError, StoreRecord
 from forcehet.store.results import Store

@@ -1,25 +1,48 @@
-"""The layout of a store file (format version FORMAT_VERSION): records, keys, contacts.
+"""What is written inside one record, how it is read back and checked, and the record files.
 
-See forcehet.store for the layout diagram and the crash-safety scheme; this module holds what
-is written inside one record and how it is read back.
+See forcehet.store.results for the layout of a store and its crash-safety scheme. A record is
+the same tree of groups in both layouts: the root of its own file (format version 2) or a
+group /records/<key> of a single file (format version 1, and packed copies of version 2)::
+
+    attrs forcehet_record = 1, n, n_contacts [, forcehet_key, forcehet_store_format]
+    packing/        positions (N, 3) f8, radii (N,) f8, box (3,) f8, periodic (3,) bool
+    contacts/       i (C,) i8, j (C,) i8, force (C,) f8 [+ extra (C, ...) arrays]
+    observables/    nested dict (store.tree: scalars as attributes, arrays as datasets)
+    relaxation/     MinimizeResult.summary()
+    metadata/       protocol, parameters (incl. seed) ... and the provenance
+
+Every array keeps its dtype (float64 stays float64: a record reads back bitwise). In format
+version 2 every dataset is checksummed (store.tree) and the file is written with HDF5 format
+bounds ``LIBVER`` (object headers, B-trees and heaps of HDF5 1.10, which carry checksums), so
+that damaged data or metadata is detected on read instead of being returned.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from urllib.parse import quote, unquote
 
 import h5py
 import numpy as np
 
-from forcehet.store.tree import read_tree, write_tree
+from forcehet.store.tree import ChecksumError, read_array, read_tree, write_array, write_tree
 from forcehet.system.contact_network import contact_arrays as checked_contact_arrays
 from forcehet.system.packing import Packing
 
-#: Version of the file layout (see forcehet.store); a store of another version is refused.
-FORMAT_VERSION = 1
+#: Version of the layout written (see forcehet.store.results).
+FORMAT_VERSION = 2
+#: The single-file layout of earlier forcehet versions: read, and migrated when opened for
+#: writing.
+LEGACY_VERSION = 1
 TAG = "forcehet results store"
 RECORD = "forcehet_record"
+KEY_ATTR = "forcehet_key"
 HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+#: HDF5 file-format bounds of the files written: structures of HDF5 >= 1.10, all checksummed.
+LIBVER = ("v110", "latest")
+#: Suffix of a record file; the stem is the percent-encoded key.
+RECORD_SUFFIX = ".h5"
+_NAME_MAX = 255
 
 
 class StoreError(ValueError):
@@ -62,6 +85,31 @@ def check_key(key) -> str:
     return key
 
 
+def record_name(key: str) -> str:
+    """The file name of the record key: its percent-encoding (no '/') plus RECORD_SUFFIX,
+    e.g. "vacancies%2FC6%2Fseed3.h5" (StoreError when longer than a file name may be)."""
+    name = quote(check_key(key), safe="") + RECORD_SUFFIX
+    if len(name.encode()) > _NAME_MAX:
+        raise StoreError(
+            f"key {key!r}: too long (its file name would have {len(name.encode())} bytes, "
+            f"at most {_NAME_MAX})"
+        )
+    return name
+
+
+def key_of_name(name: str) -> str | None:
+    """The key whose record file is called name, or None when name is no record file."""
+    if not name.endswith(RECORD_SUFFIX):
+        return None
+    key = unquote(name[: -len(RECORD_SUFFIX)])
+    try:
+        if quote(check_key(key), safe="") + RECORD_SUFFIX != name:
+            return None  # not the canonical encoding: a file that the store did not write
+    except StoreError:
+        return None
+    return key
+
+
 def contact_arrays(contacts, n: int) -> dict | None:
     """system.contact_arrays, with a StoreError for bad input."""
     try:
@@ -70,25 +118,28 @@ def contact_arrays(contacts, n: int) -> dict | None:
         raise StoreError(str(e)) from None
 
 
-def write_record(rec, packing, cdict, observables, relaxation, meta) -> None:
-    """Fill the new record group rec (contacts as checked by contact_arrays)."""
+def write_record(rec, packing, cdict, observables, relaxation, meta, checksum=True) -> None:
+    """Fill the empty group rec (contacts as checked by contact_arrays); TreeError for a
+    value that cannot be stored. The record attributes are set by the caller."""
     pk = rec.create_group("packing")
-    pk.create_dataset("positions", data=packing.positions)
-    pk.create_dataset("radii", data=packing.radii)
-    pk.create_dataset("box", data=packing.box)
-    pk.create_dataset("periodic", data=np.array(packing.periodic, dtype=bool))
+    write_array(pk, "positions", packing.positions, "/packing/positions", checksum)
+    write_array(pk, "radii", packing.radii, "/packing/radii", checksum)
+    write_array(pk, "box", packing.box, "/packing/box", checksum)
+    write_array(
+        pk, "periodic", np.array(packing.periodic, dtype=bool), "/packing/periodic", checksum
+    )
     if cdict is not None:
         cg = rec.create_group("contacts", track_order=True)
         for name, value in cdict.items():
-            cg.create_dataset(name, data=value)
-    write_tree(rec.create_group("observables", track_order=True), observables or {})
+            write_array(cg, name, value, f"/contacts/{name}", checksum)
+    write_tree(rec.create_group("observables", track_order=True), observables or {}, "", checksum)
     if relaxation is not None:
-        write_tree(rec.create_group("relaxation", track_order=True), relaxation)
-    write_tree(rec.create_group("metadata", track_order=True), meta)
+        write_tree(rec.create_group("relaxation", track_order=True), relaxation, "", checksum)
+    write_tree(rec.create_group("metadata", track_order=True), meta, "", checksum)
 
 
 def walk_records(f: h5py.File, prefix: str | None) -> list[tuple[str, h5py.Group]]:
-    """(key, group) of every record at or below prefix, sorted by key."""
+    """(key, group) of every record of a single-file store at or below prefix, by key."""
     root, base = f["records"], ""
     if prefix:
         base = check_key(prefix.rstrip("/"))
@@ -112,22 +163,43 @@ def walk_records(f: h5py.File, prefix: str | None) -> list[tuple[str, h5py.Group
     return sorted(out, key=lambda kv: kv[0])
 
 
-def read_record(rec: h5py.Group, key: str) -> StoreRecord:
-    """The StoreRecord of the record group rec (KeyError/OSError when damaged)."""
+def read_record(rec: h5py.Group, key: str, verify: bool = True) -> StoreRecord:
+    """The StoreRecord of the record group rec; with verify every checksum is checked.
+
+    Raises:
+        ChecksumError, KeyError, OSError, ValueError ...: a damaged record (the caller names
+        the record and the file).
+    """
     pk = rec["packing"]
     packing = Packing(
-        pk["positions"][()],
-        pk["radii"][()],
-        pk["box"][()],
-        tuple(bool(v) for v in pk["periodic"][()]),
+        read_array(pk["positions"], verify),
+        read_array(pk["radii"], verify),
+        read_array(pk["box"], verify),
+        tuple(bool(v) for v in read_array(pk["periodic"], verify)),
     )
     cg = rec.get("contacts")
-    contacts = None if cg is None else {n: d[()] for n, d in cg.items()}
+    contacts = None if cg is None else {n: read_array(d, verify) for n, d in cg.items()}
     return StoreRecord(
         key=key,
         packing=packing,
         contacts_arrays=contacts,
-        observables=read_tree(rec["observables"]),
-        relaxation=read_tree(rec["relaxation"]) if "relaxation" in rec else None,
-        metadata=read_tree(rec["metadata"]),
+        observables=read_tree(rec["observables"], verify),
+        relaxation=read_tree(rec["relaxation"], verify) if "relaxation" in rec else None,
+        metadata=read_tree(rec["metadata"], verify),
     )
+
+
+__all__ = [
+    "FORMAT_VERSION",
+    "LEGACY_VERSION",
+    "ChecksumError",
+    "StoreError",
+    "StoreRecord",
+    "check_key",
+    "contact_arrays",
+    "key_of_name",
+    "read_record",
+    "record_name",
+    "walk_records",
+    "write_record",
+]
