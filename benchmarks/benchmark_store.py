@@ -1,7 +1,9 @@
-"""Cost of one Store.write at the study's size: N = 16,384, ~100,000 contacts, 20 records
-already in the file. Writes JSON to benchmarks/out/store.json.
+"""Cost of one Store.write and Store.read at the study's size: N = 16,384, ~100,000 contacts,
+20 records already stored. Writes JSON to benchmarks/out/store[_LABEL].json.
 
-Run: PYTHONPATH=python python3 benchmarks/benchmark_store.py [--repeat 10]
+Run: PYTHONPATH=python python3 benchmarks/benchmark_store.py [--repeat 10] [--label new]
+(any forcehet on PYTHONPATH: the Store API is the same across store formats, so an older
+checkout can be measured side by side with the same script).
 """
 
 from __future__ import annotations
@@ -37,10 +39,20 @@ def record(p, c, seed: int) -> dict:
     )
 
 
+def stored_bytes(path: str) -> int:
+    """Bytes of the store: the file, plus its records folder when it has one."""
+    total = os.path.getsize(path)
+    folder = path + ".records"
+    if os.path.isdir(folder):
+        total += sum(e.stat().st_size for e in os.scandir(folder) if e.is_file())
+    return total
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=10)
     ap.add_argument("--existing", type=int, default=20)
+    ap.add_argument("--label", default="", help="suffix of the output file name")
     args = ap.parse_args()
     p = fh.fcc(16)
     c = fh.contacts(p)
@@ -57,21 +69,28 @@ def main() -> None:
                     t = time.perf_counter()
                     s.write(f"vacancies/C6/seed{k}", **rec)
                     times.append(time.perf_counter() - t)
+                reads = []
+                for k in range(args.existing, args.existing + args.repeat):
+                    t = time.perf_counter()
+                    s.read(f"vacancies/C6/seed{k}")
+                    reads.append(time.perf_counter() - t)
                 t = time.perf_counter()
-                s.read(f"vacancies/C6/seed{args.existing}")
-                read_time = time.perf_counter() - t
-                size = os.path.getsize(path)
+                s.listing()
+                listing_time = time.perf_counter() - t
+                size = stored_bytes(path)
             key = "durable" if durable else "not_durable"
             out[key] = {
                 "write_median_s": statistics.median(times),
                 "write_min_s": min(times),
                 "write_max_s": max(times),
-                "read_s": read_time,
+                "read_median_s": statistics.median(reads),
+                "listing_s": listing_time,
                 "file_bytes": size,
                 "bytes_per_record": size / (args.existing + args.repeat),
             }
     os.makedirs(os.path.join(os.path.dirname(__file__), "out"), exist_ok=True)
-    with open(os.path.join(os.path.dirname(__file__), "out", "store.json"), "w") as f:
+    name = f"store_{args.label}.json" if args.label else "store.json"
+    with open(os.path.join(os.path.dirname(__file__), "out", name), "w") as f:
         json.dump(out, f, indent=2)
     print(json.dumps(out, indent=2))
 
