@@ -61,7 +61,9 @@ def test_corrupted_store_exit_2_and_untouched(tmp_path):
 )
 def test_missing_store_exit_2(argv, capsys):
     assert main(argv) == 2
-    assert "no such file" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert err.startswith("forcehet: error:") and err.count("\n") == 1
+    assert "no such file" in err or "no such store" in err
 
 
 def test_run_from_scene_file_into_a_store(tmp_path):

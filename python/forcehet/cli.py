@@ -269,8 +269,6 @@ def _cmd_figures(args) -> int:
 def _cmd_show(args) -> int:
     from forcehet.store.results import Store
 
-    if not Path(args.store).is_file():
-        raise UsageError(f"store {args.store}: no such file")
     with Store(args.store, mode="r") as store:
         listing = store.listing()
     print(f"{args.store}: {len(listing)} configurations")
@@ -288,8 +286,6 @@ def _cmd_view(args) -> int:
     from forcehet.store.results import Store
     from forcehet.system.contact_network import contacts
 
-    if not Path(args.store).is_file():
-        raise UsageError(f"store {args.store}: no such file")
     with Store(args.store, mode="r") as store:
         if not store.has(args.key):
             raise UsageError(f"store {args.store}: no configuration {args.key!r} (see `show`)")
@@ -298,6 +294,29 @@ def _cmd_view(args) -> int:
     _writable_dir(str(out.parent))
     draw_force_network(packing, contacts(packing), out, view=args.view)
     print(f"force network of {args.key} in {out}")
+    return 0
+
+
+def _cmd_verify(args) -> int:
+    from forcehet.store.results import Store
+
+    with Store(args.store, mode="r") as store:
+        damaged = store.verify()
+        total = len(store)
+    for key, error in damaged.items():
+        print(f"  {key}: {error}")
+    print(f"{args.store}: {total - len(damaged)} of {total} records intact")
+    return 1 if damaged else 0
+
+
+def _cmd_pack(args) -> int:
+    from forcehet.store.results import Store
+
+    _writable_dir(str(Path(args.dest).parent))
+    with Store(args.store, mode="r") as store:
+        store.pack(args.dest)
+        total = len(store)
+    print(f"{total} records packed into {args.dest} (one read-only file)")
     return 0
 
 
@@ -387,6 +406,19 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--out", default=None, help="image path (default KEY.png)")
     v.add_argument("--view", default="slab", choices=["slab", "3d"])
     v.set_defaults(func=_cmd_view)
+
+    c = sub.add_parser(
+        "verify", parents=[common], help="check every record's checksums (exit 1 if damaged)"
+    )
+    c.add_argument("store")
+    c.set_defaults(func=_cmd_verify)
+
+    k = sub.add_parser(
+        "pack", parents=[common], help="one self-contained file of a store, for sharing"
+    )
+    k.add_argument("store")
+    k.add_argument("dest")
+    k.set_defaults(func=_cmd_pack)
 
     w = sub.add_parser(
         "validate", parents=[common], help="the study's claims against a store, as Markdown"
