@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <map>
 
 namespace forcehet {
@@ -62,10 +63,18 @@ void NeighborList::build(ConstPositionsRef x, ConstVectorRef radii, const Box& b
 
   const double reach = 2.0 * max_radius(radii) + skin_;  // longest pair cutoff
   // Cell geometry per axis: periodic axes tile [0, L); open axes tile the occupied range.
+  // Cell counts are worked out in 64 bits: a sparse packing in a huge box asks for far more
+  // cells per axis than an int holds, and their product overflows even 64 bits.
+  std::array<std::int64_t, 3> cells{};
   std::array<int, 3> nc{}, m{};
   std::array<double, 3> lo{}, width{};
   wrapped_.resize(n, 3);
   wraps_.resize(n, 3);
+  // At most max_cells cells in all, a small multiple of N: a grid of cells wider than the
+  // cutoff is still a valid cell list, and the grid's memory must not grow with the volume.
+  // (Also below 2^30, so that cell indices stay ints.)
+  const std::int64_t max_cells =
+      std::min<std::int64_t>(std::max<std::int64_t>(64, 4 * static_cast<std::int64_t>(n)), 1 << 30);
   for (int a = 0; a < 3; ++a) {
     double span;
     if (box.periodic[a]) {
@@ -85,18 +94,31 @@ void NeighborList::build(ConstPositionsRef x, ConstVectorRef radii, const Box& b
         wrapped_(p, a) = x(p, a);
       }
     }
-    nc[a] = std::max(1, static_cast<int>(std::floor(span / reach)));
-    width[a] = span / nc[a];
+    // Clamped in floating point before the conversion (a double beyond the integer's range
+    // does not convert); more than max_cells along one axis could never be kept anyway.
+    const double fit = std::floor(span / reach);
+    cells[a] = fit >= static_cast<double>(max_cells)
+                   ? max_cells
+                   : std::max<std::int64_t>(1, static_cast<std::int64_t>(fit));
+    width[a] = span / static_cast<double>(cells[a]);
   }
-  // Keep the cell count O(N): a sparse cloud in a huge box must not allocate a huge grid.
-  const long max_cells = std::max<long>(64, 4L * n);
-  while (static_cast<long>(nc[0]) * nc[1] * nc[2] > max_cells) {
-    const int a = static_cast<int>(std::max_element(nc.begin(), nc.end()) - nc.begin());
-    const double span = width[a] * nc[a];
-    nc[a] = std::max(1, nc[a] / 2);
-    width[a] = span / nc[a];
+  // Halve the longest axis until the total fits; each count is <= max_cells, so the product
+  // test by division never overflows.
+  auto too_many = [&] {
+    return cells[0] > max_cells / cells[1] || cells[0] * cells[1] > max_cells / cells[2];
+  };
+  while (too_many()) {
+    const int a = static_cast<int>(std::max_element(cells.begin(), cells.end()) - cells.begin());
+    const double span = width[a] * static_cast<double>(cells[a]);
+    cells[a] = std::max<std::int64_t>(1, cells[a] / 2);
+    width[a] = span / static_cast<double>(cells[a]);
   }
-  for (int a = 0; a < 3; ++a) m[a] = static_cast<int>(std::ceil(reach / width[a] - 1e-12));
+  for (int a = 0; a < 3; ++a) nc[a] = static_cast<int>(cells[a]);
+  // At least one neighbour cell each way, even when the cells are so much wider than the
+  // cutoff that reach / width rounds below the tolerance: pairs across a cell face (and
+  // through the periodic faces) are found there.
+  for (int a = 0; a < 3; ++a)
+    m[a] = std::max(1, static_cast<int>(std::ceil(reach / width[a] - 1e-12)));
   // A box far smaller than a diameter would need (2m+1)^3 images per particle: refuse rather
   // than run for hours.
   require(static_cast<double>(2 * m[0] + 1) * (2 * m[1] + 1) * (2 * m[2] + 1) <= 1e5,
