@@ -57,12 +57,6 @@ inline Box make_box(const DoubleArray& lengths, const std::array<bool, 3>& perio
   return Box(Vec3(L[0], L[1], L[2]), periodic);
 }
 
-inline PotentialKind potential_kind(const std::string& name) {
-  if (name == "harmonic") return PotentialKind::harmonic;
-  if (name == "hertzian") return PotentialKind::hertzian;
-  throw InvalidArgument("potential must be 'harmonic' or 'hertzian', got '" + name + "'");
-}
-
 inline void check_stiffness(double k) {
   if (!(std::isfinite(k) && k > 0.0)) throw InvalidArgument("k must be finite and > 0");
 }

@@ -2,6 +2,7 @@
 // bind_<area>(module) function; this file is the only place that lists them.
 #include <pybind11/pybind11.h>
 
+#include "forcehet/potentials.hpp"
 #include "forcehet/types.hpp"
 
 namespace py = pybind11;
@@ -23,6 +24,13 @@ PYBIND11_MODULE(_core, m) {
 #else
   m.attr("have_cholmod") = false;
 #endif
+  {
+    // The names of forcehet::PairPotentials, in list order: what `potential` may be.
+    py::tuple names(forcehet::potential_names.size());
+    for (std::size_t i = 0; i < forcehet::potential_names.size(); ++i)
+      names[i] = py::str(forcehet::potential_names[i]);
+    m.attr("potentials") = names;
+  }
   py::register_exception<forcehet::InvalidArgument>(m, "InvalidArgument", PyExc_ValueError);
   py::register_exception<forcehet::NumericalError>(m, "NumericalError", PyExc_RuntimeError);
   forcehet::bind::bind_engine(m);

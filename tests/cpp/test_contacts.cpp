@@ -47,7 +47,7 @@ TEST_CASE("fcc contacts: 6 N contacts with the force of physics.md, z = 12", "[c
     const Crystal c = fcc(cells);
     const int n = static_cast<int>(c.x.rows());
     const auto cl =
-        forcehet::find_contacts(c.x, c.r, c.box, forcehet::PotentialKind::harmonic, 1.0);
+        forcehet::find_contacts(c.x, c.r, c.box, forcehet::potential_kind("harmonic"), 1.0);
     REQUIRE(cl.size() == static_cast<std::size_t>(6 * n));
     for (std::size_t q = 0; q < cl.size(); ++q) {
       CHECK(cl.force[q] == Approx(1.3661713706e-3).epsilon(1e-9));
@@ -66,7 +66,8 @@ TEST_CASE("fcc contacts: 6 N contacts with the force of physics.md, z = 12", "[c
 
 TEST_CASE("Hertzian contact forces", "[contacts]") {
   const Crystal c = fcc(2);
-  const auto cl = forcehet::find_contacts(c.x, c.r, c.box, forcehet::PotentialKind::hertzian, 2.0);
+  const auto cl =
+      forcehet::find_contacts(c.x, c.r, c.box, forcehet::potential_kind("hertzian"), 2.0);
   REQUIRE(cl.size() == 6u * 32u);
   for (double f : cl.force) CHECK(f == Approx(2.5 * 2.0 * std::pow(1.0 - c.a, 1.5)).epsilon(1e-9));
 }
@@ -117,7 +118,7 @@ TEST_CASE("a self-image contact counts twice", "[contacts]") {
   x << 0.3, 1.0, 1.0;
   const Eigen::VectorXd r = Eigen::VectorXd::Constant(1, 0.5);
   const Box box(Vec3(0.9, 3.0, 3.0), {true, true, true});
-  const auto cl = forcehet::find_contacts(x, r, box, forcehet::PotentialKind::harmonic, 1.0);
+  const auto cl = forcehet::find_contacts(x, r, box, forcehet::potential_kind("harmonic"), 1.0);
   REQUIRE(cl.size() == 1);
   CHECK(cl.i[0] == 0);
   CHECK(cl.j[0] == 0);

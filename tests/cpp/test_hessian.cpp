@@ -61,7 +61,7 @@ Positions forces_of(const Scene& s, const Positions& x) {
 
 TEST_CASE("Hessian equals -dF/dx by central differences", "[hessian]") {
   const Scene s = random_scene(30, 4.2, 3);
-  const Hessian h = build_hessian(s.x, s.radii, s.box, PotentialKind::harmonic, 1.0, false);
+  const Hessian h = build_hessian(s.x, s.radii, s.box, potential_kind("harmonic"), 1.0, false);
   const Eigen::MatrixXd H(h.matrix);
   REQUIRE(H.rows() == 90);
   REQUIRE(h.contacts > 10);
@@ -83,7 +83,7 @@ TEST_CASE("fcc diagonal block is 4 V'' + 8 V'/a", "[hessian]") {
   const double phi = 0.742, a = std::cbrt(std::sqrt(2.0) * M_PI / 6.0 / phi);
   for (int cells : {1, 2}) {
     const Scene s = fcc_scene(cells, phi);
-    const Hessian h = build_hessian(s.x, s.radii, s.box, PotentialKind::harmonic, 1.0);
+    const Hessian h = build_hessian(s.x, s.radii, s.box, potential_kind("harmonic"), 1.0);
     REQUIRE(h.kept.size() == static_cast<std::size_t>(s.x.rows()));
     REQUIRE(h.contacts == 6 * s.x.rows());
     const double expected = 8.0 - 8.0 * 2.0 * (1.0 - a) / a;
@@ -96,7 +96,7 @@ TEST_CASE("fcc diagonal block is 4 V'' + 8 V'/a", "[hessian]") {
 
 TEST_CASE("deflated shift-invert finds the lowest modes above the translations", "[modes]") {
   const Scene s = fcc_scene(2, 0.742);  // 32 particles, 96 rows
-  const Hessian h = build_hessian(s.x, s.radii, s.box, PotentialKind::harmonic, 1.0);
+  const Hessian h = build_hessian(s.x, s.radii, s.box, potential_kind("harmonic"), 1.0);
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> dense{Eigen::MatrixXd(h.matrix)};
   const Eigen::VectorXd all = dense.eigenvalues();
   REQUIRE(std::abs(all[2]) < 1e-12);

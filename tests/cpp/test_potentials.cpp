@@ -4,6 +4,8 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <random>
+#include <string>
+#include <type_traits>
 #include <vector>
 
 #include "forcehet/forces.hpp"
@@ -138,13 +140,58 @@ TEST_CASE("Hertzian evaluator: V = k (d - r)^(5/2)", "[potentials]") {
 }
 
 TEST_CASE("with_potential dispatches to the evaluator named", "[potentials]") {
-  using forcehet::PotentialKind;
-  const double e_h = forcehet::with_potential(PotentialKind::harmonic, 1.0,
+  using forcehet::potential_kind;
+  const double e_h = forcehet::with_potential(potential_kind("harmonic"), 1.0,
                                               [](const auto& p) { return p.energy(0.9, 1.0); });
-  const double e_z = forcehet::with_potential(PotentialKind::hertzian, 1.0,
+  const double e_z = forcehet::with_potential(potential_kind("hertzian"), 1.0,
                                               [](const auto& p) { return p.energy(0.9, 1.0); });
   CHECK(e_h == Approx(0.01));
   CHECK(e_z == Approx(std::pow(0.1, 2.5)));
+}
+
+namespace {
+
+// For every entry of the list: its name finds it, its kind dispatches to it, and its MD
+// stiffness is its own.
+template <class... Ts>
+void check_list(forcehet::TypeList<Ts...>) {
+  using forcehet::PotentialKind;
+  std::size_t i = 0;
+  auto check_one = [&](auto tag) {
+    using Pot = typename decltype(tag)::type;
+    const PotentialKind kind = forcehet::potential_kind(Pot::name);
+    CHECK(kind.index() == i);
+    CHECK(kind == PotentialKind::of<Pot>());
+    CHECK(std::string(forcehet::potential_names[i]) == Pot::name);
+    CHECK(std::string(kind.name()) == Pot::name);
+    const bool same_type = forcehet::with_potential(kind, 2.0, [](const auto& pot) {
+      return std::is_same_v<std::decay_t<decltype(pot)>, Pot> && pot.k == 2.0;
+    });
+    CHECK(same_type);
+    CHECK(forcehet::md_contact_stiffness(kind, 2.0) == Pot{2.0}.md_stiffness());
+    ++i;
+  };
+  (check_one(std::common_type<Ts>{}), ...);
+}
+
+}  // namespace
+
+TEST_CASE("the list of pair potentials, their names and the lookup agree", "[potentials]") {
+  check_list(forcehet::PairPotentials{});
+  CHECK(forcehet::potential_names.size() == forcehet::PairPotentials::size);
+  CHECK(std::string(forcehet::potential_names[0]) == "harmonic");
+  CHECK(std::string(forcehet::potential_names[1]) == "hertzian");
+  CHECK(forcehet::md_contact_stiffness(forcehet::potential_kind("harmonic"), 3.0) == 6.0);
+  CHECK(forcehet::md_contact_stiffness(forcehet::potential_kind("hertzian"), 1.0) ==
+        Approx(3.75 * std::sqrt(0.1)));
+  try {
+    forcehet::potential_kind("lennard-jones");
+    FAIL("an unknown name must throw");
+  } catch (const forcehet::InvalidArgument& e) {
+    const std::string what = e.what();
+    CHECK(what.find("'harmonic', 'hertzian'") != std::string::npos);
+    CHECK(what.find("'lennard-jones'") != std::string::npos);
+  }
 }
 
 TEST_CASE("pair loop: forces, third law and virial, periodic and small boxes", "[potentials]") {

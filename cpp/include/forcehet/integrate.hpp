@@ -38,11 +38,10 @@ inline double stability_limit(double kappa, int z_max = kStabilityZMax) {
   return 2.0 / std::sqrt(2.0 * kappa * z_max);
 }
 
-/// The contact stiffness kappa = V'' used for the time step: 2 k for the harmonic
-/// potential; for the Hertzian one V'' grows with the overlap, and we take it at an overlap
-/// of 0.1 d0, far beyond any packing made here.
+/// The contact stiffness kappa = V'' used for the time step: each evaluator gives its own
+/// (md_stiffness in potentials.hpp), so that a new potential cannot inherit another's bound.
 inline double contact_stiffness(PotentialKind kind, double k) {
-  return kind == PotentialKind::hertzian ? Hertzian{k}.stiffness(0.9, 1.0) : 2.0 * k;
+  return md_contact_stiffness(kind, k);
 }
 
 struct MdParams {
