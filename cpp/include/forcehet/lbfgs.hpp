@@ -95,87 +95,90 @@ class LbfgsMemory {
 
 }  // namespace detail
 
-/// L-BFGS from x (N x 3, modified in place to the minimum).
+/// L-BFGS steps, on x in place.
 template <class FF>
-MinimizeResult minimize_lbfgs(FF& ff, PositionsRef x, const StopCriteria& stop,
-                              const LbfgsParams& lp = {}, const ProgressFn& progress = {}) {
-  stop.validate();
-  lp.validate();
-  const auto t0 = std::chrono::steady_clock::now();
-  const int n = static_cast<int>(x.rows());
-  Positions f(n, 3), f_new(n, 3), d(n, 3), x0(n, 3), s(n, 3), y(n, 3);
-  detail::LbfgsMemory memory(lp.memory, n);
-  MinimizeResult r;
-  Evaluation ev = ff.compute(x, f);
-  const double e_limit = detail::energy_limit(ev.energy, n);
-  detail::check_finite(ev, e_limit, 0);
-  double fmax = max_force(f);
-  detail::check_forces(fmax, 0);
-  long step = 0;
-  r.stopped_by = "max_steps";
-  if (stop.forces_converged(fmax, ev.mean_contact_force())) {
-    r.converged = true;
-    r.stopped_by = "force";
+class LbfgsMethod {
+ public:
+  LbfgsMethod(FF& ff, PositionsRef x, const LbfgsParams& lp)
+      : ff_(ff), x_(x), lp_(lp), memory_((lp.validate(), lp.memory), static_cast<int>(x.rows())) {
+    const auto n = x.rows();
+    f_.resize(n, 3);
+    f_new_.resize(n, 3);
+    d_.resize(n, 3);
+    x0_.resize(n, 3);
+    s_.resize(n, 3);
+    y_.resize(n, 3);
   }
-  while (!r.converged && step < stop.max_steps) {
-    ++step;
-    if (memory.size() > 0) {
-      memory.direction(f, d);
-      if (detail::dot(f, d) <= 0.0) {  // not a descent direction: forget and restart
-        memory.clear();
+
+  void init(MinimizerState& s) {
+    s.ev = ff_.compute(x_, f_);
+    s.fmax = max_force(f_);
+  }
+
+  StepOutcome step(MinimizerState& s) {
+    if (memory_.size() > 0) {
+      memory_.direction(f_, d_);
+      if (detail::dot(f_, d_) <= 0.0) {  // not a descent direction: forget and restart
+        memory_.clear();
       }
     }
-    if (memory.size() == 0) d = lp.initial_step * f;
-    const double dmax = d.rowwise().norm().maxCoeff();
-    if (!(dmax > 0.0)) break;  // zero force everywhere: nothing to do
-    if (dmax > lp.max_move) d *= lp.max_move / dmax;
-    x0 = x;
-    const double e_old = ev.energy;
+    if (memory_.size() == 0) d_ = lp_.initial_step * f_;
+    const double dmax = d_.rowwise().norm().maxCoeff();
+    if (!(dmax > 0.0)) return StepOutcome{true, true, "stalled"};  // zero force everywhere
+    if (dmax > lp_.max_move) d_ *= lp_.max_move / dmax;
+    x0_ = x_;
+    const double e_old = s.ev.energy;
     // Energy round-off: each overlap carries ~eps * (coordinate scale) of error, so E carries
     // up to sum_c F_c * that; near convergence real decreases are smaller than it.
-    const double scale = std::max(ff.box().length.maxCoeff(), x.cwiseAbs().maxCoeff());
-    const double slack = lp.energy_slack * std::abs(e_old) +
-                         4.0 * std::numeric_limits<double>::epsilon() * scale * ev.force_sum;
+    const double scale = std::max(ff_.box().length.maxCoeff(), x_.cwiseAbs().maxCoeff());
+    const double slack = lp_.energy_slack * std::abs(e_old) +
+                         4.0 * std::numeric_limits<double>::epsilon() * scale * s.ev.force_sum;
     Evaluation trial;
     bool accepted = false;
     double a = 1.0;
-    for (long b = 0; b <= lp.max_backtracks; ++b) {
-      x = x0 + a * d;
-      trial = ff.compute(x, f_new);
+    for (long b = 0; b <= lp_.max_backtracks; ++b) {
+      x_ = x0_ + a * d_;
+      trial = ff_.compute(x_, f_new_);
       if (std::isfinite(trial.energy) && trial.energy <= e_old + slack) {
         accepted = true;
         break;
       }
       a *= 0.5;
-      memory.clear();  // the model overshot: its curvature information is stale
+      memory_.clear();  // the model overshot: its curvature information is stale
     }
     if (!accepted) {  // back to the last accepted point, whose forces are still in f
-      x = x0;
-      ev = ff.compute(x, f);
-      r.stopped_by = "stalled";
-      break;
+      x_ = x0_;
+      s.ev = ff_.compute(x_, f_);
+      return StepOutcome{true, true, "stalled"};
     }
-    detail::check_finite(trial, e_limit, step);
-    s = a * d;
-    y = f - f_new;  // gradient change g_new - g_old = -(f_new - f)
-    memory.push(s, y);
-    f.swap(f_new);
-    ev = trial;
-    fmax = max_force(f);
-    detail::check_forces(fmax, step);
-    if (const char* why = detail::converged_by(stop, fmax, ev.mean_contact_force(), ev, e_old)) {
-      r.converged = true;
-      r.stopped_by = why;
-      break;
-    }
-    if (!detail::report(progress, stop, step, ff.evaluations(), ev, fmax)) {
-      r.stopped_by = "interrupted";
-      break;
-    }
+    s_ = a * d_;
+    y_ = f_ - f_new_;  // gradient change g_new - g_old = -(f_new - f)
+    memory_.push(s_, y_);
+    f_.swap(f_new_);
+    s.ev = trial;
+    s.fmax = max_force(f_);
+    return StepOutcome{true, true, nullptr};  // every evaluation here sums the energy
   }
-  r.steps = step;
-  detail::finish(r, ff, x, fmax, t0);
-  return r;
+
+  PositionsRef positions() { return x_; }
+  Positions& scratch_forces() { return f_new_; }
+  void write_back(PositionsRef) {}  // L-BFGS works on x itself
+
+ private:
+  FF& ff_;
+  PositionsRef x_;
+  const LbfgsParams& lp_;
+  detail::LbfgsMemory memory_;
+  Positions f_, f_new_, d_, x0_, s_, y_;
+};
+
+/// L-BFGS from x (N x 3, modified in place to the minimum).
+template <class FF>
+MinimizeResult minimize_lbfgs(FF& ff, PositionsRef x, const StopCriteria& stop,
+                              const LbfgsParams& lp = {}, const RunHooks& hooks = {}) {
+  stop.validate();
+  LbfgsMethod<FF> method(ff, x, lp);
+  return run_minimizer(ff, x, stop, method, hooks);
 }
 
 }  // namespace forcehet

@@ -12,6 +12,7 @@
 #include <functional>
 #include <new>
 #include <string>
+#include <utility>
 
 #include "forcehet/forces.hpp"
 #include "forcehet/lanes.hpp"
@@ -29,6 +30,50 @@ struct Progress {
 };
 /// Called every `progress_every` steps; returning false interrupts the run.
 using ProgressFn = std::function<bool(const Progress&)>;
+/// Called about every RunHooks::poll_seconds of wall time whatever progress_every is, so that
+/// a caller can stop a long run that reports nothing (the bindings check for signals there);
+/// returning false interrupts the run, and an exception it throws ends the run.
+using PollFn = std::function<bool()>;
+
+/// The caller's hooks into a long run (minimisers, MD). Either may be empty.
+struct RunHooks {
+  RunHooks(ProgressFn progress_ = {}, PollFn poll_ = {})  // NOLINT: implicit by design
+      : progress(std::move(progress_)), poll(std::move(poll_)) {}
+  ProgressFn progress;
+  PollFn poll;
+  double poll_seconds = 0.05;
+};
+
+/// Asks the hooks, after each step, whether the run goes on: the progress callback every
+/// progress_every steps, the poll when poll_seconds have passed. The clock is read only every
+/// kClockStride steps, so that even a step of a few particles does not pay for it noticeably.
+class Monitor {
+ public:
+  Monitor(const RunHooks& hooks, long progress_every)
+      : hooks_(hooks), every_(progress_every), last_(std::chrono::steady_clock::now()) {}
+
+  /// make() builds the Progress, only on the steps that report it.
+  template <class Make>
+  bool keep_going(long step, Make&& make) {
+    if (hooks_.progress && step % every_ == 0) {
+      last_ = std::chrono::steady_clock::now();
+      return hooks_.progress(make());
+    }
+    if (!hooks_.poll || --countdown_ > 0) return true;
+    countdown_ = kClockStride;
+    const auto now = std::chrono::steady_clock::now();
+    if (std::chrono::duration<double>(now - last_).count() < hooks_.poll_seconds) return true;
+    last_ = now;
+    return hooks_.poll();
+  }
+
+ private:
+  static constexpr long kClockStride = 8;
+  const RunHooks& hooks_;
+  long every_;
+  long countdown_ = kClockStride;
+  std::chrono::steady_clock::time_point last_;
+};
 
 struct StopCriteria {
   double ftol = 1e-10;     ///< max |F_i| <= ftol * <F_contact>
@@ -174,12 +219,6 @@ double fresh_mean_force(FF& ff, ConstPositionsRef x, F&& f, Evaluation& ev, doub
   return ev.mean_contact_force();
 }
 
-inline bool report(const ProgressFn& progress, const StopCriteria& stop, long step, long evals,
-                   const Evaluation& ev, double fmax) {
-  if (!progress || step % stop.progress_every != 0) return true;
-  return progress(Progress{step, evals, ev.energy, fmax, ev.mean_contact_force()});
-}
-
 }  // namespace detail
 
 namespace detail {
@@ -210,7 +249,88 @@ inline FireSums fire_sums(const double* f, const double* v, int n) {
 
 }  // namespace detail
 
-/// FIRE 2.0 from x (N x 3, modified in place to the minimum).
+/// The state one minimiser step hands to the next, shared by the driver and the method.
+struct MinimizerState {
+  Evaluation ev;            ///< the last evaluation (forces only on most steps, see totals)
+  double fmax = 0.0;        ///< max_i |F_i| of the current forces
+  double mean_force = 0.0;  ///< <F> from the last step that summed it
+  double e_limit = 0.0;     ///< energies above this are a runaway
+  long step = 0;
+};
+
+/// What a method's step tells the driver.
+struct StepOutcome {
+  bool totals = true;          ///< ev holds this step's energy and contact sums
+  bool energy_test = false;    ///< the energy test (StopCriteria::etol) applies to this method
+  const char* halt = nullptr;  ///< the method cannot go on: why ("stalled"), or nullptr
+};
+
+/// The loop every minimiser shares (the set-up, the stopping tests, the hooks and the final
+/// evaluation written once); a method provides
+///   init(state)          the first evaluation at its starting point (state.ev, state.fmax)
+///   step(state)          one iteration: move, evaluate at the new point, set state.ev and
+///                        state.fmax, and say whether ev holds the totals
+///   positions()          where it is now; scratch_forces(): an array it lets be overwritten
+///   write_back(x)        its final positions into x
+/// The relative force test met with the <F> of an earlier step is confirmed with a fresh <F>
+/// from one evaluation with every sum (detail::fresh_mean_force) before the run stops.
+template <class FF, class Method>
+MinimizeResult run_minimizer(FF& ff, PositionsRef x, const StopCriteria& stop, Method& method,
+                             const RunHooks& hooks) {
+  const auto t0 = std::chrono::steady_clock::now();
+  MinimizeResult r;
+  MinimizerState s;
+  method.init(s);
+  s.e_limit = detail::energy_limit(s.ev.energy, static_cast<int>(x.rows()));
+  detail::check_finite(s.ev, s.e_limit, 0);
+  detail::check_forces(s.fmax, 0);
+  s.mean_force = s.ev.mean_contact_force();
+  r.stopped_by = "max_steps";
+  if (stop.forces_converged(s.fmax, s.mean_force)) {
+    r.converged = true;
+    r.stopped_by = "force";
+  }
+  Monitor monitor(hooks, stop.progress_every);
+  while (!r.converged && s.step < stop.max_steps) {
+    ++s.step;
+    const double e_before = s.ev.energy;
+    const StepOutcome o = method.step(s);
+    if (o.halt) {
+      r.stopped_by = o.halt;
+      break;
+    }
+    if (o.totals) {
+      detail::check_finite(s.ev, s.e_limit, s.step);
+      s.mean_force = s.ev.mean_contact_force();
+    }
+    detail::check_forces(s.fmax, s.step);
+    if (!o.totals && stop.force_tol <= 0.0 && stop.forces_converged(s.fmax, s.mean_force))
+      s.mean_force = detail::fresh_mean_force(ff, method.positions(), method.scratch_forces(), s.ev,
+                                              s.e_limit, s.step);
+    const char* why = o.energy_test
+                          ? detail::converged_by(stop, s.fmax, s.mean_force, s.ev, e_before)
+                      : stop.forces_converged(s.fmax, s.mean_force) ? "force"
+                                                                    : nullptr;
+    if (why) {
+      r.converged = true;
+      r.stopped_by = why;
+      break;
+    }
+    const bool go_on = monitor.keep_going(s.step, [&] {
+      return Progress{s.step, ff.evaluations(), s.ev.energy, s.fmax, s.ev.mean_contact_force()};
+    });
+    if (!go_on) {
+      r.stopped_by = "interrupted";
+      break;
+    }
+  }
+  r.steps = s.step;
+  method.write_back(x);
+  detail::finish(r, ff, x, s.fmax, t0);
+  return r;
+}
+
+/// FIRE 2.0 steps.
 ///
 /// One step (Guenole et al. 2020, semi-implicit Euler): with P = F . v > 0, after dt and
 /// alpha are updated, v <- (1 - alpha)(v + dt F) + alpha |v + dt F| F/|F| and x <- x + dt v;
@@ -218,68 +338,66 @@ inline FireSums fire_sums(const double* f, const double* v, int n) {
 /// restarts from v = 0 (as LAMMPS's min_style fire does). The kick, the mixing, the drift and
 /// |v|^2 are one pass over the arrays, and F . v, |F|^2 and max |F_i| one more.
 template <class FF>
-MinimizeResult minimize_fire(FF& ff, PositionsRef x, const StopCriteria& stop,
-                             const FireParams& fp = {}, const ProgressFn& progress = {}) {
-  stop.validate();
-  fp.validate();
-  const auto t0 = std::chrono::steady_clock::now();
-  const int n = static_cast<int>(x.rows());
-  const long m = 3L * n;
-  Workspace work(n, 3);  // x (a copy, written back at the end), F and v: see workspace.hpp
-  Eigen::Map<Positions> xw = work.array(0), f = work.array(1), v = work.array(2);
-  xw = x;
-  double* xp = xw.data();
-  double* fv = f.data();
-  double* vp = v.data();
-  MinimizeResult r;
-  Evaluation ev = ff.compute(xw, f);
-  const double e_limit = detail::energy_limit(ev.energy, n);
-  detail::check_finite(ev, e_limit, 0);
-  detail::FireSums sums = detail::fire_sums(fv, vp, n);
-  detail::check_forces(sums.fmax, 0);
-  double mean_force = ev.mean_contact_force();  // <F> from the last step that summed it
-  double dt = fp.dt_start, alpha = fp.alpha_start, v2 = 0.0;
-  long n_positive = 0, n_negative = 0, step = 0;
-  r.stopped_by = "max_steps";
-  if (stop.forces_converged(sums.fmax, ev.mean_contact_force())) {
-    r.converged = true;
-    r.stopped_by = "force";
+class FireMethod {
+ public:
+  FireMethod(FF& ff, ConstPositionsRef x0, const StopCriteria& stop, const FireParams& fp)
+      : ff_(ff),
+        stop_(stop),
+        fp_(fp),
+        n_(static_cast<int>(x0.rows())),
+        work_(n_, 3),  // x (a copy, written back at the end), F and v: see workspace.hpp
+        x_(work_.array(0)),
+        f_(work_.array(1)),
+        v_(work_.array(2)) {
+    fp.validate();
+    x_ = x0;
   }
-  while (!r.converged && step < stop.max_steps) {
-    ++step;
+
+  void init(MinimizerState& s) {
+    s.ev = ff_.compute(x_, f_);
+    sums_ = detail::fire_sums(f_.data(), v_.data(), n_);
+    s.fmax = sums_.fmax;
+    dt_ = fp_.dt_start;
+    alpha_ = fp_.alpha_start;
+  }
+
+  StepOutcome step(MinimizerState& s) {
+    double* xp = x_.data();
+    double* fv = f_.data();
+    double* vp = v_.data();
+    const long m = 3L * n_;
     double keep = 1.0, towards_f = 0.0;  // v <- keep (v + dt F) + towards_f F
-    if (sums.power > 0.0) {
-      ++n_positive;
-      n_negative = 0;
-      if (n_positive > fp.n_delay) {
-        dt = std::min(dt * fp.f_inc, fp.dt_max);
-        alpha *= fp.f_alpha;
+    if (sums_.power > 0.0) {
+      ++n_positive_;
+      n_negative_ = 0;
+      if (n_positive_ > fp_.n_delay) {
+        dt_ = std::min(dt_ * fp_.f_inc, fp_.dt_max);
+        alpha_ *= fp_.f_alpha;
       }
       // |v + dt F|^2 from the sums already at hand, so that the mixing costs no extra pass.
-      const double kicked2 = std::max(0.0, v2 + 2.0 * dt * sums.power + dt * dt * sums.f2);
-      keep = 1.0 - alpha;
-      towards_f = sums.f2 > 0.0 ? alpha * std::sqrt(kicked2 / sums.f2) : 0.0;
+      const double kicked2 = std::max(0.0, v2_ + 2.0 * dt_ * sums_.power + dt_ * dt_ * sums_.f2);
+      keep = 1.0 - alpha_;
+      towards_f = sums_.f2 > 0.0 ? alpha_ * std::sqrt(kicked2 / sums_.f2) : 0.0;
     } else {
-      n_positive = 0;
-      if (++n_negative > fp.n_negative_max) {
-        r.stopped_by = "stalled";
-        break;
+      n_positive_ = 0;
+      if (++n_negative_ > fp_.n_negative_max) return StepOutcome{true, false, "stalled"};
+      if (!(fp_.initial_delay && s.step < fp_.n_delay)) {
+        if (dt_ * fp_.f_dec >= fp_.dt_min) dt_ *= fp_.f_dec;
+        alpha_ = fp_.alpha_start;
       }
-      if (!(fp.initial_delay && step < fp.n_delay)) {
-        if (dt * fp.f_dec >= fp.dt_min) dt *= fp.f_dec;
-        alpha = fp.alpha_start;
-      }
-      const double back = 0.5 * dt;  // back half a step to where the power changed sign
+      const double back = 0.5 * dt_;  // back half a step to where the power changed sign
       for (long k = 0; k < m; ++k) {
         xp[k] -= back * vp[k];
         vp[k] = 0.0;
       }
       // The kick from v = 0 must use the forces where the step back landed (one evaluation
       // per restart; the stale forces cost 12% more steps on the core benchmark's packing).
-      ff.compute_forces(xw, f);
+      ff_.compute_forces(x_, f_);
     }
     // Semi-implicit Euler, m = 1, with the FIRE mixing; two components at a time, with |v|^2
-    // in two partial sums (a single running sum is a chain of dependent additions).
+    // in two partial sums (a single running sum is a chain of dependent additions). dt is a
+    // local: stores through xp and vp could otherwise alias the member.
+    const double dt = dt_;
     double v2_lo = 0.0, v2_hi = 0.0;
     long k = 0;
 #if FORCEHET_LANES2
@@ -300,88 +418,93 @@ MinimizeResult minimize_fire(FF& ff, PositionsRef x, const StopCriteria& stop,
       xp[k] += dt * vk;
       ((k & 1) ? v2_hi : v2_lo) += vk * vk;
     }
-    v2 = v2_lo + v2_hi;
+    v2_ = v2_lo + v2_hi;
     // Most steps need the forces only (detail::totals_step); NaN forces are caught on every
     // step.
-    const bool totals = detail::totals_step(stop, step);
-    ev = totals ? ff.compute(xw, f) : ff.compute_forces(xw, f);
-    if (totals) {
-      detail::check_finite(ev, e_limit, step);
-      mean_force = ev.mean_contact_force();
-    }
-    sums = detail::fire_sums(fv, vp, n);
-    detail::check_forces(sums.fmax, step);
-    bool done = stop.forces_converged(sums.fmax, mean_force);
-    if (done && !totals && stop.force_tol <= 0.0) {  // the relative test: confirm with a fresh <F>
-      mean_force = detail::fresh_mean_force(ff, xw, f, ev, e_limit, step);
-      done = stop.forces_converged(sums.fmax, mean_force);
-    }
-    if (done) {
-      r.converged = true;
-      r.stopped_by = "force";
-    } else if (totals && !detail::report(progress, stop, step, ff.evaluations(), ev, sums.fmax)) {
-      r.stopped_by = "interrupted";
-      break;
-    }
+    const bool totals = detail::totals_step(stop_, s.step);
+    s.ev = totals ? ff_.compute(x_, f_) : ff_.compute_forces(x_, f_);
+    sums_ = detail::fire_sums(fv, vp, n_);
+    s.fmax = sums_.fmax;
+    return StepOutcome{totals, false, nullptr};
   }
-  r.steps = step;
-  x = xw;
-  detail::finish(r, ff, x, sums.fmax, t0);
-  return r;
-}
 
-/// Polak-Ribiere+ conjugate gradient from x (N x 3, modified in place to the minimum).
-template <class FF>
-MinimizeResult minimize_cg(FF& ff, PositionsRef x, const StopCriteria& stop,
-                           const CgParams& cp = {}, const ProgressFn& progress = {}) {
-  stop.validate();
-  cp.validate();
-  const auto t0 = std::chrono::steady_clock::now();
-  const int n = static_cast<int>(x.rows());
-  Positions f(n, 3), f_old(n, 3), d(n, 3), x0(n, 3), ftrial(n, 3);
-  MinimizeResult r;
-  Evaluation ev = ff.compute(x, f);
-  const double e_limit = detail::energy_limit(ev.energy, n);
-  detail::check_finite(ev, e_limit, 0);
-  double fmax = max_force(f);
-  detail::check_forces(fmax, 0);
-  d = f;
-  // As in FIRE, most evaluations need the forces only (the line search uses F . d); the
-  // energy and <F> are summed on detail::totals_step iterations, at a candidate minimum (to
-  // confirm the relative test with a fresh <F>) and always when the energy test (etol > 0)
-  // needs consecutive energies.
-  double mean_force = ev.mean_contact_force();
-  double alpha_guess = 0.05;  // units 1/k: a step x += alpha F of about one inverse stiffness
-  long step = 0;
-  r.stopped_by = "max_steps";
-  if (stop.forces_converged(fmax, ev.mean_contact_force())) {
-    r.converged = true;
-    r.stopped_by = "force";
+  Eigen::Map<Positions>& positions() {
+    return x_;
   }
-  while (!r.converged && step < stop.max_steps) {
-    ++step;
-    double g0 = (f.array() * d.array()).sum();  // -dE/dalpha at alpha = 0
-    if (g0 <= 0.0) {                            // not a descent direction: restart along the force
-      d = f;
-      g0 = f.squaredNorm();
+  /// FIRE confirms the relative test by evaluating into its own forces (the same forces).
+  Eigen::Map<Positions>& scratch_forces() {
+    return f_;
+  }
+  void write_back(PositionsRef x) {
+    x = x_;
+  }
+
+ private:
+  FF& ff_;
+  const StopCriteria& stop_;
+  const FireParams& fp_;
+  int n_;
+  Workspace work_;
+  Eigen::Map<Positions> x_, f_, v_;
+  detail::FireSums sums_;
+  double dt_ = 0.0, alpha_ = 0.0, v2_ = 0.0;
+  long n_positive_ = 0, n_negative_ = 0;
+};
+
+/// Polak-Ribiere+ conjugate-gradient steps, on x in place.
+template <class FF>
+class CgMethod {
+ public:
+  CgMethod(FF& ff, PositionsRef x, const StopCriteria& stop, const CgParams& cp)
+      : ff_(ff), x_(x), stop_(stop), cp_(cp) {
+    cp.validate();
+    const auto n = x.rows();
+    f_.resize(n, 3);
+    f_old_.resize(n, 3);
+    d_.resize(n, 3);
+    x0_.resize(n, 3);
+    ftrial_.resize(n, 3);
+  }
+
+  void init(MinimizerState& s) {
+    s.ev = ff_.compute(x_, f_);
+    s.fmax = max_force(f_);
+    d_ = f_;
+  }
+
+  StepOutcome step(MinimizerState& s) {
+    // The new direction from the forces of the previous step (on the first, d = F).
+    if (s.step > 1) {
+      const double beta_pr = (f_.array() * (f_ - f_old_).array()).sum() / f_old_.squaredNorm();
+      double beta = std::max(0.0, beta_pr);
+      if (cp_.restart_every > 0 && (s.step - 1) % cp_.restart_every == 0) beta = 0.0;
+      d_ = f_ + beta * d_;
     }
-    const double dmax = d.rowwise().norm().maxCoeff();
-    if (dmax == 0.0) break;
+    double g0 = (f_.array() * d_.array()).sum();  // -dE/dalpha at alpha = 0
+    if (g0 <= 0.0) {  // not a descent direction: restart along the force
+      d_ = f_;
+      g0 = f_.squaredNorm();
+    }
+    const double dmax = d_.rowwise().norm().maxCoeff();
+    if (dmax == 0.0) return StepOutcome{true, true, "stalled"};
     // Secant search for the zero of g(alpha) = F(x + alpha d) . d.
-    x0 = x;
+    // As in FIRE, most evaluations need the forces only (the line search uses F . d); the
+    // energy and <F> are summed on detail::totals_step iterations, at a candidate minimum (to
+    // confirm the relative test with a fresh <F>) and always when the energy test (etol > 0)
+    // needs consecutive energies.
+    x0_ = x_;
     double a_prev = 0.0, g_prev = g0;
-    double a = std::min(alpha_guess, cp.max_move / dmax);
-    const double e_before = ev.energy;
-    const bool totals = stop.etol > 0.0 || detail::totals_step(stop, step);
+    double a = std::min(alpha_guess_, cp_.max_move / dmax);
+    const bool totals = stop_.etol > 0.0 || detail::totals_step(stop_, s.step);
     auto evaluate = [&] {
-      ev = totals ? ff.compute(x, ftrial) : ff.compute_forces(x, ftrial);
-      if (totals) detail::check_finite(ev, e_limit, step);
+      s.ev = totals ? ff_.compute(x_, ftrial_) : ff_.compute_forces(x_, ftrial_);
+      if (totals) detail::check_finite(s.ev, s.e_limit, s.step);
     };
-    for (long it = 0; it < cp.line_max; ++it) {
-      x = x0 + a * d;
+    for (long it = 0; it < cp_.line_max; ++it) {
+      x_ = x0_ + a * d_;
       evaluate();
-      const double g = (ftrial.array() * d.array()).sum();
-      if (std::abs(g) <= cp.line_tol * g0) break;
+      const double g = (ftrial_.array() * d_.array()).sum();
+      if (std::abs(g) <= cp_.line_tol * g0) break;
       double a_next;
       if (g_prev - g > 0.0) {
         a_next = a - g * (a - a_prev) / (g - g_prev);
@@ -393,36 +516,48 @@ MinimizeResult minimize_cg(FF& ff, PositionsRef x, const StopCriteria& stop,
       a_prev = a;
       g_prev = g;
       a = std::max(a_next, 0.0);
-      if (it + 1 == cp.line_max) {  // evaluate at the last estimate so x and forces agree
-        x = x0 + a * d;
+      if (it + 1 == cp_.line_max) {  // evaluate at the last estimate so x and forces agree
+        x_ = x0_ + a * d_;
         evaluate();
       }
     }
-    if (a > 0.0) alpha_guess = a;
-    f_old.swap(f);
-    f.swap(ftrial);
-    fmax = max_force(f);
-    detail::check_forces(fmax, step);
-    if (totals) mean_force = ev.mean_contact_force();
-    if (!totals && stop.force_tol <= 0.0 && stop.forces_converged(fmax, mean_force))
-      mean_force = detail::fresh_mean_force(ff, x, ftrial, ev, e_limit, step);  // ftrial: scratch
-    if (const char* why = detail::converged_by(stop, fmax, mean_force, ev, e_before)) {
-      r.converged = true;
-      r.stopped_by = why;
-      break;
-    }
-    const double beta_pr = (f.array() * (f - f_old).array()).sum() / f_old.squaredNorm();
-    double beta = std::max(0.0, beta_pr);
-    if (cp.restart_every > 0 && step % cp.restart_every == 0) beta = 0.0;
-    d = f + beta * d;
-    if (totals && !detail::report(progress, stop, step, ff.evaluations(), ev, fmax)) {
-      r.stopped_by = "interrupted";
-      break;
-    }
+    if (a > 0.0) alpha_guess_ = a;
+    f_old_.swap(f_);
+    f_.swap(ftrial_);
+    s.fmax = max_force(f_);
+    return StepOutcome{totals, true, nullptr};
   }
-  r.steps = step;
-  detail::finish(r, ff, x, fmax, t0);
-  return r;
+
+  PositionsRef positions() { return x_; }
+  /// After a step the trial forces array holds nothing needed.
+  Positions& scratch_forces() { return ftrial_; }
+  void write_back(PositionsRef) {}  // CG works on x itself
+
+ private:
+  FF& ff_;
+  PositionsRef x_;
+  const StopCriteria& stop_;
+  const CgParams& cp_;
+  Positions f_, f_old_, d_, x0_, ftrial_;
+  double alpha_guess_ = 0.05;  // units 1/k: a step x += alpha F of about one inverse stiffness
+};
+
+/// FIRE 2.0 from x (N x 3, modified in place to the minimum).
+template <class FF>
+MinimizeResult minimize_fire(FF& ff, PositionsRef x, const StopCriteria& stop,
+                             const FireParams& fp = {}, const RunHooks& hooks = {}) {
+  stop.validate();
+  FireMethod<FF> method(ff, x, stop, fp);
+  return run_minimizer(ff, x, stop, method, hooks);
+}
+
+/// Polak-Ribiere+ conjugate gradient from x (N x 3, modified in place to the minimum).
+template <class FF>
+MinimizeResult minimize_cg(FF& ff, PositionsRef x, const StopCriteria& stop,
+                           const CgParams& cp = {}, const RunHooks& hooks = {}) {
+  stop.validate();
+  CgMethod<FF> method(ff, x, stop, cp);
+  return run_minimizer(ff, x, stop, method, hooks);
 }
 
 }  // namespace forcehet
