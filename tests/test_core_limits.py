@@ -95,3 +95,41 @@ def test_random_cluster_in_box(length):
     res = run_isolated(code)
     assert res.returncode == 0, f"core crashed (rc {res.returncode}): {res.stderr[-2000:]}"
     assert float(res.stdout) == pytest.approx(e_ref, rel=1e-9)
+
+
+def vacancy_fcc():
+    """fcc with 2^3 cells, one particle removed, compressed back to phi = 0.742."""
+    return fh.fcc(2).subset(np.arange(1, 32)).with_phi(0.742)
+
+
+@pytest.mark.parametrize("method", ["fire", "cg", "lbfgs"])
+def test_minimum_is_independent_of_k(method):
+    """Times in units of sqrt(m / k) and steps x += alpha F in units of 1/k: the same
+    minimum at every k, energies scaling by k. Positions agree to 1e-9 d0 (the minimum is
+    resolved to max |F| <= 1e-10 <F>, displacements of ~1e-13; the margin covers the
+    round-off of the different paths)."""
+    p = vacancy_fcc()
+    ref = fh.minimize(p, method, k=1.0)
+    assert ref.converged
+    for k in (1e-6, 1e6):
+        r = fh.minimize(p, method, k=k)
+        assert r.converged, (k, r.stopped_by)
+        np.testing.assert_allclose(r.packing.positions, ref.packing.positions, rtol=0, atol=1e-9)
+        assert r.energy / k == pytest.approx(ref.energy, rel=1e-9)
+        assert r.max_force / k <= 1e-10 * ref.mean_contact_force * 1.01
+
+
+@pytest.mark.parametrize("k", [1e-300, 1e-101, 1e101, 1e300])
+def test_stiffness_outside_representable_range_is_refused(k):
+    p = vacancy_fcc()
+    with pytest.raises(ValueError, match=r"k .*1e-100.*1e\+?100"):
+        _core.evaluate(p.positions, p.radii, p.box, p.periodic, "harmonic", k)
+    with pytest.raises(ValueError, match=r"k .*1e-100.*1e\+?100"):
+        fh.minimize(p, "fire", k=k)
+
+
+@pytest.mark.parametrize("k", [1e-100, 1e100])
+def test_stiffness_at_the_ends_of_the_range(k):
+    p = vacancy_fcc()
+    r = fh.minimize(p, "cg", k=k)
+    assert r.converged and r.max_force > 0.0

@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cmath>
+#include <sstream>
 #include <string>
 
 #include "forcehet/box.hpp"
@@ -57,8 +58,19 @@ inline Box make_box(const DoubleArray& lengths, const std::array<bool, 3>& perio
   return Box(Vec3(L[0], L[1], L[2]), periodic);
 }
 
+/// k is refused outside [1e-100, 1e100]: energies go as k overlap^2 and forces as k overlap,
+/// and beyond that range they underflow or overflow for overlaps the packings have (at
+/// k = 1e-300 the largest force of a packing rounds to 0).
+inline constexpr double kStiffnessMin = 1e-100, kStiffnessMax = 1e100;
 inline void check_stiffness(double k) {
-  if (!(std::isfinite(k) && k > 0.0)) throw InvalidArgument("k must be finite and > 0");
+  if (!(std::isfinite(k) && k >= kStiffnessMin && k <= kStiffnessMax)) {
+    std::ostringstream got;
+    got << k;
+    throw InvalidArgument(
+        "k must be in [1e-100, 1e+100] (energies and forces under- or "
+        "overflow beyond), got " +
+        got.str());
+  }
 }
 
 /// A new (rows, 3) float64 array owned by Python, filled from an Eigen row-major matrix.

@@ -26,7 +26,7 @@ namespace forcehet {
 struct LbfgsParams {
   long memory = 5;         ///< (s, y) pairs kept; 5 was fastest near jamming (docs/tradeoffs.md)
   double max_move = 0.05;  ///< largest displacement of any particle in one step, units d0
-  double initial_step = 0.02;   ///< first step x += initial_step F (units 1/k) with no memory
+  double initial_step = 0.02;   ///< first step x += initial_step F with no memory, units 1/k
   double energy_slack = 1e-12;  ///< accept a step if E_new <= E_old + energy_slack |E_old|
   long max_backtracks = 30;     ///< halvings of a rejected step before giving up ("stalled")
 
@@ -108,6 +108,7 @@ class LbfgsMethod {
     x0_.resize(n, 3);
     s_.resize(n, 3);
     y_.resize(n, 3);
+    initial_step_ = lp.initial_step / ff.potential().k;
   }
 
   void init(MinimizerState& s) {
@@ -122,7 +123,7 @@ class LbfgsMethod {
         memory_.clear();
       }
     }
-    if (memory_.size() == 0) d_ = lp_.initial_step * f_;
+    if (memory_.size() == 0) d_ = initial_step_ * f_;
     const double dmax = d_.rowwise().norm().maxCoeff();
     if (!(dmax > 0.0)) return StepOutcome{true, true, "stalled"};  // zero force everywhere
     if (dmax > lp_.max_move) d_ *= lp_.max_move / dmax;
@@ -170,6 +171,7 @@ class LbfgsMethod {
   const LbfgsParams& lp_;
   detail::LbfgsMemory memory_;
   Positions f_, f_new_, d_, x0_, s_, y_;
+  double initial_step_;  // LbfgsParams::initial_step in units of this scene
 };
 
 /// L-BFGS from x (N x 3, modified in place to the minimum).

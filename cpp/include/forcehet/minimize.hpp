@@ -95,7 +95,9 @@ struct StopCriteria {
 };
 
 /// FIRE 2.0 (Guenole et al., Comput. Mater. Sci. 175, 109584 (2020)), semi-implicit Euler,
-/// unit masses. Times in units of sqrt(m / k).
+/// unit masses. Times in units of sqrt(m / k), k the evaluator's stiffness: the minimiser
+/// multiplies them by that time unit, so that a packing relaxes along the same path (to
+/// round-off) whatever k is.
 struct FireParams {
   double dt_start = 0.1;
   /// With V = k (d - r)^2 a contact's stiffness is 2k, and the stiffest modes of a packing
@@ -180,8 +182,15 @@ inline const char* converged_by(const StopCriteria& stop, double fmax, double me
   return nullptr;
 }
 
-inline double energy_limit(double e0, int n) {
-  return 1e6 * std::max(e0, 1e-12 * n) + 1e-300;
+/// Energies above this are a runaway; k the stiffness, the unit of the floor (k d0^2).
+inline double energy_limit(double e0, int n, double k) {
+  return 1e6 * std::max(e0, 1e-12 * n * k) + 1e-300;
+}
+
+/// The time unit sqrt(m / k) (m = 1) of a scene's pair potential.
+template <class FF>
+double time_unit(const FF& ff) {
+  return 1.0 / std::sqrt(ff.potential().k);
 }
 
 /// Fills r from one last evaluation at x with every sum (energy, contacts, mean contact
@@ -281,7 +290,7 @@ MinimizeResult run_minimizer(FF& ff, PositionsRef x, const StopCriteria& stop, M
   MinimizeResult r;
   MinimizerState s;
   method.init(s);
-  s.e_limit = detail::energy_limit(s.ev.energy, static_cast<int>(x.rows()));
+  s.e_limit = detail::energy_limit(s.ev.energy, static_cast<int>(x.rows()), ff.potential().k);
   detail::check_finite(s.ev, s.e_limit, 0);
   detail::check_forces(s.fmax, 0);
   s.mean_force = s.ev.mean_contact_force();
@@ -351,13 +360,17 @@ class FireMethod {
         v_(work_.array(2)) {
     fp.validate();
     x_ = x0;
+    const double tau = detail::time_unit(ff);
+    dt_start_ = fp.dt_start * tau;
+    dt_max_ = fp.dt_max * tau;
+    dt_min_ = fp.dt_min * tau;
   }
 
   void init(MinimizerState& s) {
     s.ev = ff_.compute(x_, f_);
     sums_ = detail::fire_sums(f_.data(), v_.data(), n_);
     s.fmax = sums_.fmax;
-    dt_ = fp_.dt_start;
+    dt_ = dt_start_;
     alpha_ = fp_.alpha_start;
   }
 
@@ -371,7 +384,7 @@ class FireMethod {
       ++n_positive_;
       n_negative_ = 0;
       if (n_positive_ > fp_.n_delay) {
-        dt_ = std::min(dt_ * fp_.f_inc, fp_.dt_max);
+        dt_ = std::min(dt_ * fp_.f_inc, dt_max_);
         alpha_ *= fp_.f_alpha;
       }
       // |v + dt F|^2 from the sums already at hand, so that the mixing costs no extra pass.
@@ -382,7 +395,7 @@ class FireMethod {
       n_positive_ = 0;
       if (++n_negative_ > fp_.n_negative_max) return StepOutcome{true, false, "stalled"};
       if (!(fp_.initial_delay && s.step < fp_.n_delay)) {
-        if (dt_ * fp_.f_dec >= fp_.dt_min) dt_ *= fp_.f_dec;
+        if (dt_ * fp_.f_dec >= dt_min_) dt_ *= fp_.f_dec;
         alpha_ = fp_.alpha_start;
       }
       const double back = 0.5 * dt_;  // back half a step to where the power changed sign
@@ -447,6 +460,7 @@ class FireMethod {
   Workspace work_;
   Eigen::Map<Positions> x_, f_, v_;
   detail::FireSums sums_;
+  double dt_start_, dt_max_, dt_min_;  // the FireParams times in units of this scene
   double dt_ = 0.0, alpha_ = 0.0, v2_ = 0.0;
   long n_positive_ = 0, n_negative_ = 0;
 };
@@ -458,6 +472,8 @@ class CgMethod {
   CgMethod(FF& ff, PositionsRef x, const StopCriteria& stop, const CgParams& cp)
       : ff_(ff), x_(x), stop_(stop), cp_(cp) {
     cp.validate();
+    // A step x += alpha F of about one inverse stiffness: alpha in units of 1 / k.
+    alpha_guess_ = 0.05 / ff.potential().k;
     const auto n = x.rows();
     f_.resize(n, 3);
     f_old_.resize(n, 3);
@@ -539,7 +555,7 @@ class CgMethod {
   const StopCriteria& stop_;
   const CgParams& cp_;
   Positions f_, f_old_, d_, x0_, ftrial_;
-  double alpha_guess_ = 0.05;  // units 1/k: a step x += alpha F of about one inverse stiffness
+  double alpha_guess_;
 };
 
 /// FIRE 2.0 from x (N x 3, modified in place to the minimum).
