@@ -21,20 +21,20 @@ template <class Pot>
 MdResult run_scene(const Pot& pot, const Eigen::VectorXd& radii, const Box& box, double skin,
                    double gravity, bool has_base, double base_z, Eigen::Map<Positions>& x,
                    Eigen::Map<Positions>& v, const MdParams& params, double dt_limit,
-                   const ProgressFn& hook) {
+                   const RunHooks& hooks) {
   if (!has_base) {
     ForceField ff(pot, radii, box, skin);
-    return run_md(ff, x, v, params, dt_limit, pot.k, hook);
+    return run_md(ff, x, v, params, dt_limit, pot.k, hooks);
   }
   const FlatBase<Pot> base{pot, base_z};
   if (gravity > 0.0) {
     using Scene = Externals<Gravity, FlatBase<Pot>>;
     ForceField<Pot, Scene> ff(pot, radii, box, skin, Scene(Gravity{gravity}, base));
-    return run_md(ff, x, v, params, dt_limit, pot.k, hook);
+    return run_md(ff, x, v, params, dt_limit, pot.k, hooks);
   }
   using Scene = Externals<FlatBase<Pot>>;
   ForceField<Pot, Scene> ff(pot, radii, box, skin, Scene(base));
-  return run_md(ff, x, v, params, dt_limit, pot.k, hook);
+  return run_md(ff, x, v, params, dt_limit, pot.k, hooks);
 }
 
 void check_scene(const Box& b, double gravity, const py::object& base) {
@@ -70,13 +70,13 @@ py::dict md_run(const DoubleArray& positions, const DoubleArray& velocities,
   Eigen::Map<Positions> x(xo.mutable_data(), n, 3), v(vo.mutable_data(), n, 3);
   x = x0;
   v = v0;
-  const ProgressFn hook = progress_hook(progress);
+  const RunHooks hooks = run_hooks(progress);
   const Eigen::VectorXd rad(r);
   MdResult res;
   {
     py::gil_scoped_release release;
     res = with_potential(kind, k, [&](const auto& pot) {
-      return run_scene(pot, rad, b, skin, gravity, has_base, z0, x, v, params, dt_limit, hook);
+      return run_scene(pot, rad, b, skin, gravity, has_base, z0, x, v, params, dt_limit, hooks);
     });
   }
   py::dict out;

@@ -109,15 +109,15 @@ py::dict minimize(const DoubleArray& positions, const DoubleArray& radii, const 
   DoubleArray out({static_cast<py::ssize_t>(x0.rows()), py::ssize_t{3}});
   Eigen::Map<Positions> x(out.mutable_data(), x0.rows(), 3);
   x = x0;
-  const ProgressFn hook = progress_hook(progress);
+  const RunHooks hooks = run_hooks(progress);
   MinimizeResult res;
   {
     py::gil_scoped_release release;
     res = with_potential(kind, k, [&](const auto& pot) {
       ForceField ff(pot, Eigen::VectorXd(r), b, skin);
-      if (method == "lbfgs") return minimize_lbfgs(ff, x, stop, lbfgs, hook);
-      return method == "fire" ? minimize_fire(ff, x, stop, fire, hook)
-                              : minimize_cg(ff, x, stop, cg, hook);
+      if (method == "lbfgs") return minimize_lbfgs(ff, x, stop, lbfgs, hooks);
+      return method == "fire" ? minimize_fire(ff, x, stop, fire, hooks)
+                              : minimize_cg(ff, x, stop, cg, hooks);
     });
   }
   return result_dict(res, out);

@@ -106,7 +106,7 @@ inline bool is_static(const MdParams& p, double kinetic, int n, double fmax, dou
 /// k: the pair stiffness, only used for the default kinetic threshold ke_tol = F_tol^2 / k.
 template <class FF>
 MdResult run_md(FF& ff, PositionsRef x, PositionsRef v, const MdParams& p, double dt_limit,
-                double k, const ProgressFn& progress = {}) {
+                double k, const RunHooks& hooks = {}) {
   p.validate(dt_limit);
   require(v.rows() == x.rows(), "velocities must have the shape of positions");
   const auto t0 = std::chrono::steady_clock::now();
@@ -137,6 +137,7 @@ MdResult run_md(FF& ff, PositionsRef x, PositionsRef v, const MdParams& p, doubl
     r.converged = true;
     r.stopped_by = "static";
   }
+  Monitor monitor(hooks, p.progress_every);
   while (!r.converged && step < p.max_steps) {
     ++step;
     vf += half * ff_;
@@ -158,12 +159,13 @@ MdResult run_md(FF& ff, PositionsRef x, PositionsRef v, const MdParams& p, doubl
         break;
       }
     }
-    if (progress && step % p.progress_every == 0) {
+    const bool go_on = monitor.keep_going(step, [&] {
       if (!p.stop_when_static) fmax = max_force(f);
-      if (!progress(Progress{step, ff.evaluations(), ev.energy, fmax, ev.mean_contact_force()})) {
-        r.stopped_by = "interrupted";
-        break;
-      }
+      return Progress{step, ff.evaluations(), ev.energy, fmax, ev.mean_contact_force()};
+    });
+    if (!go_on) {
+      r.stopped_by = "interrupted";
+      break;
     }
   }
   r.steps = step;
