@@ -18,6 +18,8 @@ option(FORCEHET_INPLACE "Developer build: put _core next to python/forcehet/__in
 option(FORCEHET_TESTS "Build the C++ unit tests (Catch2, CTest)" OFF)
 option(FORCEHET_SANITIZE "Build with -fsanitize=address,undefined" OFF)
 option(FORCEHET_WERROR "Treat compiler warnings as errors" OFF)
+option(FORCEHET_BENCHMARK_TIMERS
+       "Add the benchmark timers _core.time_force_loop and time_force_calls (benchmarks/)" OFF)
 
 find_package(Eigen3 3.3 CONFIG QUIET)
 if(NOT Eigen3_FOUND)
@@ -65,6 +67,9 @@ if(FORCEHET_PYTHON)
   target_link_libraries(_core PRIVATE forcehet_core)
   target_compile_options(_core PRIVATE ${FORCEHET_WARNINGS})
   target_compile_definitions(_core PRIVATE FORCEHET_VERSION="${PROJECT_VERSION}")
+  if(FORCEHET_BENCHMARK_TIMERS)
+    target_compile_definitions(_core PRIVATE FORCEHET_BENCHMARK_TIMERS=1)
+  endif()
   if(FORCEHET_INPLACE)
     set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY
                                            ${PROJECT_SOURCE_DIR}/python/forcehet)

@@ -15,3 +15,19 @@ def vacancy_config(cells: int = 16, fraction: float = 0.06, seed: int = 0, phi: 
     keep = np.ones(p.n, bool)
     keep[rng.choice(p.n, round(fraction * p.n), replace=False)] = False
     return p.subset(keep).with_phi(phi)
+
+
+TIMERS_BUILD = (
+    "cmake -S . -B build/bench -G Ninja -DFORCEHET_INPLACE=ON -DFORCEHET_BENCHMARK_TIMERS=ON "
+    "-Dpybind11_DIR=$(python3 -m pybind11 --cmakedir) && cmake --build build/bench"
+)
+
+
+def require_timers() -> None:
+    """Exit with a clear message unless _core was built with the benchmark timers (they are
+    left out of the production module)."""
+    if not hasattr(fh._core, "time_force_loop"):
+        raise SystemExit(
+            "this benchmark needs forcehet._core built with -DFORCEHET_BENCHMARK_TIMERS=ON "
+            "(time_force_loop, time_force_calls); from the repository root:\n  " + TIMERS_BUILD
+        )

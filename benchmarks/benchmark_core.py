@@ -4,6 +4,7 @@ to a max net force of 1e-13, against the NumPy + cKDTree reference in reference_
 side by side in one run.
 
 Run: python benchmarks/benchmark_core.py [--quick]. Writes benchmarks/out/core.json.
+Needs the benchmark timers: build _core with -DFORCEHET_BENCHMARK_TIMERS=ON (_configs.py).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import scipy
 
 import forcehet as fh
 import reference_numpy as ref
-from _configs import vacancy_config
+from _configs import require_timers, vacancy_config
 from forcehet import _core
 
 
@@ -29,6 +30,7 @@ def main():
     ap.add_argument("--quick", action="store_true", help="smaller system (cells = 8)")
     ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "core.json"))
     args = ap.parse_args()
+    require_timers()
     cells = 8 if args.quick else 16
     p = vacancy_config(cells, 0.06, seed=0)
     force_tol = 1e-13

@@ -4,8 +4,9 @@ N = 32,000 and one quenched-MD protocol (i) run at N = 256,000.
     PYTHONPATH=python python3 benchmarks/benchmark_dynamics.py [--part step|sediment|quench]
         [--cells-sediment 20 20 20] [--cells-quench 40] [--fraction 0.06]
 
-Writes benchmarks/out/benchmark_dynamics_<part>.json. Times are wall-clock seconds inside
-the core (the results' wall_time), on whatever else the machine runs at the time.
+The step part needs the benchmark timers: build _core with -DFORCEHET_BENCHMARK_TIMERS=ON
+(_configs.py). Writes benchmarks/out/benchmark_dynamics_<part>.json. Times are wall-clock
+seconds inside the core (the results' wall_time), on whatever else the machine runs at the time.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 import forcehet as fh
+from _configs import require_timers
 from forcehet import _core
 from forcehet.dynamics import maxwell_boltzmann, run_md
 from forcehet.sediment import sediment
@@ -53,6 +55,7 @@ def bench_step(cells: int, steps: int) -> dict:
         "md_langevin": (p, {"damping": 1.0, "temperature": 1e-8, "seed": 2}),
         "md_gravity_base": (q, {"damping": 0.05, "gravity": 1e-4, "base_z": 0.0}),
     }
+    require_timers()
     out = {"n": p.n, "steps": steps}
     out["force_call"] = _core.time_force_calls(
         p.positions, p.radii, p.box, p.periodic, "harmonic", 1.0, 0.1, steps

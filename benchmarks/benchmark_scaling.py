@@ -9,7 +9,8 @@ linear. Each size runs in its own subprocess, so that the peak resident memory
 baseline the same process before building the packing.
 
 Run: python benchmarks/benchmark_scaling.py [--quick] [--method cg]. Writes
-benchmarks/out/scaling.json.
+benchmarks/out/scaling.json. Needs the benchmark timers: build _core with
+-DFORCEHET_BENCHMARK_TIMERS=ON (_configs.py).
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+
+from _configs import require_timers
 
 CELLS = [5, 8, 10, 16, 25, 40]
 
@@ -52,6 +55,7 @@ def main():
     ap.add_argument("--method", default="cg")
     ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "scaling.json"))
     args = ap.parse_args()
+    require_timers()
     bench = str(Path(__file__).resolve().parent)
     rows = []
     for cells in CELLS[:4] if args.quick else CELLS:

@@ -129,6 +129,7 @@ py::dict scene_evaluate(const DoubleArray& positions, const DoubleArray& radii,
   return out;
 }
 
+#ifdef FORCEHET_BENCHMARK_TIMERS
 /// Seconds per ForceField::compute at fixed positions (list built once), for the benchmark
 /// that compares an MD step with the bare force loop.
 double time_force_calls(const DoubleArray& positions, const DoubleArray& radii,
@@ -151,6 +152,7 @@ double time_force_calls(const DoubleArray& positions, const DoubleArray& radii,
            static_cast<double>(repeats);
   });
 }
+#endif  // FORCEHET_BENCHMARK_TIMERS
 
 }  // namespace
 
@@ -186,10 +188,12 @@ void bind_dynamics(py::module_& m) {
         py::arg("potential"), py::arg("k"), py::arg("gravity") = 0.0,
         py::arg("base_z") = py::none(),
         "Energy and forces with gravity and a base; base_contacts and base_force.");
+#ifdef FORCEHET_BENCHMARK_TIMERS
   m.def("time_force_calls", &time_force_calls, py::arg("positions").noconvert(),
         py::arg("radii").noconvert(), py::arg("box").noconvert(), py::arg("periodic"),
         py::arg("potential"), py::arg("k"), py::arg("skin"), py::arg("repeats"),
         "Seconds per ForceField::compute at fixed positions (benchmark helper).");
+#endif
 }
 
 }  // namespace forcehet::bind

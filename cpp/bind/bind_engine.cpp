@@ -123,6 +123,7 @@ py::dict minimize(const DoubleArray& positions, const DoubleArray& radii, const 
   return result_dict(res, out);
 }
 
+#ifdef FORCEHET_BENCHMARK_TIMERS
 // Times the bare force loop over a fixed neighbour list (for benchmarks/benchmark_core.py):
 // the per-pair cost without list builds or Python overhead.
 py::dict time_force_loop(const DoubleArray& positions, const DoubleArray& radii,
@@ -171,6 +172,7 @@ py::dict time_force_loop(const DoubleArray& positions, const DoubleArray& radii,
   out["cpu_ns_per_pair"] = 1e9 * cpu / repeats / std::max<std::size_t>(1, list.pairs().size());
   return out;
 }
+#endif  // FORCEHET_BENCHMARK_TIMERS
 
 }  // namespace
 
@@ -216,10 +218,12 @@ void bind_engine(py::module_& m) {
         py::arg("radii").noconvert(), py::arg("box").noconvert(), py::arg("periodic"),
         py::arg("skin"), py::arg("brute_force") = false,
         "Half neighbour list (i, j, shift) with |x_j - x_i + shift| < r_i + r_j + skin.");
+#ifdef FORCEHET_BENCHMARK_TIMERS
   m.def("time_force_loop", &time_force_loop, py::arg("positions").noconvert(),
         py::arg("radii").noconvert(), py::arg("box").noconvert(), py::arg("periodic"),
         py::arg("skin"), py::arg("repeats"), py::arg("with_virial") = true,
         "Benchmark: seconds per harmonic energy+force evaluation over a fixed list.");
+#endif
   m.def("minimize", &minimize, py::arg("positions").noconvert(), py::arg("radii").noconvert(),
         py::arg("box").noconvert(), py::arg("periodic"), py::arg("method"), py::arg("potential"),
         py::arg("k"), py::arg("stop"), py::arg("skin"), py::arg("fire"), py::arg("cg"),
