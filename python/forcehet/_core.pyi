@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['CgParams', 'FireParams', 'InvalidArgument', 'LbfgsParams', 'MdParams', 'NumericalError', 'StopCriteria', 'blas_vendor', 'contact_angle_histogram', 'contacts', 'coordination', 'evaluate', 'have_cholmod', 'hessian', 'lowest_modes_csr', 'md_run', 'md_stability_limit', 'minimize', 'neighbor_pairs', 'pair_distance_histogram', 'particle_stress', 'rattlers', 'scene_evaluate', 'time_force_calls', 'time_force_loop']
+__all__: list[str] = ['CgParams', 'FireParams', 'InvalidArgument', 'LbfgsParams', 'MdParams', 'NumericalError', 'StopCriteria', 'blas_vendor', 'contact_angle_histogram', 'contacts', 'coordination', 'evaluate', 'have_cholmod', 'hessian', 'lowest_modes_csr', 'md_run', 'md_stability_limit', 'minimize', 'neighbor_pairs', 'pair_distance_histogram', 'particle_stress', 'potentials', 'rattlers', 'scene_evaluate']
 class InvalidArgument(ValueError):
     pass
 class NumericalError(RuntimeError):
@@ -301,13 +301,6 @@ def scene_evaluate(positions: numpy.typing.NDArray[numpy.float64], radii: numpy.
     """
     Energy and forces with gravity and a base; base_contacts and base_force.
     """
-def time_force_calls(positions: numpy.typing.NDArray[numpy.float64], radii: numpy.typing.NDArray[numpy.float64], box: numpy.typing.NDArray[numpy.float64], periodic: typing.Annotated[collections.abc.Sequence[bool], "FixedSize(3)"], potential: str, k: typing.SupportsFloat | typing.SupportsIndex, skin: typing.SupportsFloat | typing.SupportsIndex, repeats: typing.SupportsInt | typing.SupportsIndex) -> float:
-    """
-    Seconds per ForceField::compute at fixed positions (benchmark helper).
-    """
-def time_force_loop(positions: numpy.typing.NDArray[numpy.float64], radii: numpy.typing.NDArray[numpy.float64], box: numpy.typing.NDArray[numpy.float64], periodic: typing.Annotated[collections.abc.Sequence[bool], "FixedSize(3)"], skin: typing.SupportsFloat | typing.SupportsIndex, repeats: typing.SupportsInt | typing.SupportsIndex, with_virial: bool = True) -> dict:
-    """
-    Benchmark: seconds per harmonic energy+force evaluation over a fixed list.
-    """
 __version__: str = '0.1.0'
 have_cholmod: bool = True
+potentials: tuple = ('harmonic', 'hertzian')
