@@ -21,20 +21,20 @@ template <class Pot>
 MdResult run_scene(const Pot& pot, const Eigen::VectorXd& radii, const Box& box, double skin,
                    double gravity, bool has_base, double base_z, Eigen::Map<Positions>& x,
                    Eigen::Map<Positions>& v, const MdParams& params, double dt_limit,
-                   const ProgressFn& hook) {
+                   const RunHooks& hooks) {
   if (!has_base) {
     ForceField ff(pot, radii, box, skin);
-    return run_md(ff, x, v, params, dt_limit, pot.k, hook);
+    return run_md(ff, x, v, params, dt_limit, pot.k, hooks);
   }
   const FlatBase<Pot> base{pot, base_z};
   if (gravity > 0.0) {
     using Scene = Externals<Gravity, FlatBase<Pot>>;
     ForceField<Pot, Scene> ff(pot, radii, box, skin, Scene(Gravity{gravity}, base));
-    return run_md(ff, x, v, params, dt_limit, pot.k, hook);
+    return run_md(ff, x, v, params, dt_limit, pot.k, hooks);
   }
   using Scene = Externals<FlatBase<Pot>>;
   ForceField<Pot, Scene> ff(pot, radii, box, skin, Scene(base));
-  return run_md(ff, x, v, params, dt_limit, pot.k, hook);
+  return run_md(ff, x, v, params, dt_limit, pot.k, hooks);
 }
 
 void check_scene(const Box& b, double gravity, const py::object& base) {
@@ -70,13 +70,13 @@ py::dict md_run(const DoubleArray& positions, const DoubleArray& velocities,
   Eigen::Map<Positions> x(xo.mutable_data(), n, 3), v(vo.mutable_data(), n, 3);
   x = x0;
   v = v0;
-  const ProgressFn hook = progress_hook(progress);
+  const RunHooks hooks = run_hooks(progress);
   const Eigen::VectorXd rad(r);
   MdResult res;
   {
     py::gil_scoped_release release;
     res = with_potential(kind, k, [&](const auto& pot) {
-      return run_scene(pot, rad, b, skin, gravity, has_base, z0, x, v, params, dt_limit, hook);
+      return run_scene(pot, rad, b, skin, gravity, has_base, z0, x, v, params, dt_limit, hooks);
     });
   }
   py::dict out;
@@ -129,6 +129,7 @@ py::dict scene_evaluate(const DoubleArray& positions, const DoubleArray& radii,
   return out;
 }
 
+#ifdef FORCEHET_BENCHMARK_TIMERS
 /// Seconds per ForceField::compute at fixed positions (list built once), for the benchmark
 /// that compares an MD step with the bare force loop.
 double time_force_calls(const DoubleArray& positions, const DoubleArray& radii,
@@ -151,6 +152,7 @@ double time_force_calls(const DoubleArray& positions, const DoubleArray& radii,
            static_cast<double>(repeats);
   });
 }
+#endif  // FORCEHET_BENCHMARK_TIMERS
 
 }  // namespace
 
@@ -186,10 +188,12 @@ void bind_dynamics(py::module_& m) {
         py::arg("potential"), py::arg("k"), py::arg("gravity") = 0.0,
         py::arg("base_z") = py::none(),
         "Energy and forces with gravity and a base; base_contacts and base_force.");
+#ifdef FORCEHET_BENCHMARK_TIMERS
   m.def("time_force_calls", &time_force_calls, py::arg("positions").noconvert(),
         py::arg("radii").noconvert(), py::arg("box").noconvert(), py::arg("periodic"),
         py::arg("potential"), py::arg("k"), py::arg("skin"), py::arg("repeats"),
         "Seconds per ForceField::compute at fixed positions (benchmark helper).");
+#endif
 }
 
 }  // namespace forcehet::bind
