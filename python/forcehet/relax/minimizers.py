@@ -58,7 +58,8 @@ def minimize(
         fire, cg, lbfgs: parameter overrides (dict or _core.FireParams / _core.CgParams /
             _core.LbfgsParams); FIRE's times are in units of sqrt(m / k).
         progress: True (log records), or a callable(dict) called every progress_every
-            steps; return False to stop (the result then says "interrupted").
+            steps that returns None or a bool; False stops the run (the result then says
+            "interrupted"). Ctrl-C or SIGTERM stop a run with or without one.
 
     Returns:
         MinimizeResult.

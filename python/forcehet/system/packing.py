@@ -15,6 +15,12 @@ def _frozen(a: np.ndarray) -> np.ndarray:
     return a
 
 
+#: Lengths (radii, coordinates, box lengths, in d0) the engine computes with in float64: a
+#: squared distance of a length below 1e-50 times a stiffness down to 1e-100 leaves the
+#: normal range (contacts and forces would silently vanish), and above 1e50 it overflows.
+LENGTH_RANGE = (1e-50, 1e50)
+
+
 def _box_lengths(box) -> np.ndarray:
     """(3,) box lengths from three lengths, one length or a diagonal 3x3 cell matrix."""
     arr = np.asarray(box)
@@ -29,7 +35,13 @@ def _box_lengths(box) -> np.ndarray:
                 f"off-diagonal entries up to {np.abs(off).max():g}"
             )
         arr = np.diag(cell)
-    return real_array(arr, "box", (3,), positive=True)
+    lengths = real_array(arr, "box", (3,), positive=True)
+    if lengths.min() < LENGTH_RANGE[0] or lengths.max() > LENGTH_RANGE[1]:
+        raise ValueError(
+            f"box lengths must be in [{LENGTH_RANGE[0]:g}, {LENGTH_RANGE[1]:g}] (d0), got "
+            f"{lengths.tolist()}"
+        )
+    return lengths
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,9 +67,18 @@ class Packing:
 
     def __post_init__(self):
         pos = real_array(self.positions, "positions", (-1, 3))
+        if pos.size and np.abs(pos).max() > LENGTH_RANGE[1]:
+            raise ValueError(
+                f"positions must lie within +-{LENGTH_RANGE[1]:g} (d0), got {np.abs(pos).max():g}"
+            )
         if pos.shape[0] == 0:
             raise ValueError("positions: an empty packing (N = 0) is not allowed; need N >= 1")
         rad = real_array(self.radii, "radii", (-1,), positive=True)
+        if rad.size and (rad.min() < LENGTH_RANGE[0] or rad.max() > LENGTH_RANGE[1]):
+            raise ValueError(
+                f"radii must be in [{LENGTH_RANGE[0]:g}, {LENGTH_RANGE[1]:g}] (d0), got "
+                f"{rad.min():g} to {rad.max():g}"
+            )
         if rad.shape[0] != pos.shape[0]:
             raise ValueError(
                 f"radii must have shape (N,) with N = {pos.shape[0]} (one per particle), "
