@@ -1,4 +1,4 @@
-"""Core benchmark (issue: core): force-loop cost per pair and FIRE / CG minimisations of a
+"""Core benchmark: force-loop cost per pair and FIRE / CG minimisations of a
 protocol (i) configuration (fcc 16^3 cells, 6% vacancies, back to phi = 0.742, N = 15,401)
 to a max net force of 1e-13, against the NumPy + cKDTree reference in reference_numpy.py,
 side by side in one run.

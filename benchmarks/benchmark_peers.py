@@ -1,4 +1,4 @@
-"""forcehet against LAMMPS and jax-md, side by side in one run (issue 7).
+"""forcehet against LAMMPS and jax-md, side by side in one run.
 
 Same configuration (protocol (i): fcc 16^3 cells, 6% vacancies, back to phi = 0.742,
 N = 15,401, as benchmarks/benchmark_core.py), same potential V = k (d - r)^2 (k = 1, d = 1),

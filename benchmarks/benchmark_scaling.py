@@ -1,4 +1,4 @@
-"""Scaling with N (issue 7): time per force evaluation, per minimisation, and peak memory
+"""Scaling with N: time per force evaluation, per minimisation, and peak memory
 per particle, for N from 500 to 256,000.
 
 Configurations: protocol (i) C6 (fcc c^3 cells, 6% vacancies with default_rng(0), back to

@@ -1,4 +1,4 @@
-"""The speed / accuracy trade (issue 7): wall time against the error of the observables.
+"""The speed / accuracy trade: wall time against the error of the observables.
 
 Part 1 (protocol (i) at N = 16,384): C2, C6, C10 (fcc 16^3, a fraction 0.012, 0.06, 0.18
 removed with default_rng(seed), back to phi = 0.742) and A1 (random_packing(16384, 0.742,

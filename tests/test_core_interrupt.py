@@ -34,7 +34,7 @@ method = sys.argv[1]
 print("ready", flush=True)
 try:
     if method == "md":
-        fh.dynamics.run_md(p, 10**9, progress_every=10**9)
+        fh.run_md(p, 10**9, progress_every=10**9)
     else:
         # force_tol far below round-off: the run would go on for 1e9 steps
         fh.minimize(p, method, force_tol=1e-290, max_steps=10**9, progress_every=10**9)

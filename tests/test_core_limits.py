@@ -109,10 +109,10 @@ def test_minimum_is_independent_of_k(method):
     resolved to max |F| <= 1e-10 <F>, displacements of ~1e-13; the margin covers the
     round-off of the different paths)."""
     p = vacancy_fcc()
-    ref = fh.minimize(p, method, k=1.0)
+    ref = fh.minimize(p, method, model=fh.Model(k=1.0))
     assert ref.converged
     for k in (1e-6, 1e6):
-        r = fh.minimize(p, method, k=k)
+        r = fh.minimize(p, method, model=fh.Model(k=k))
         assert r.converged, (k, r.stopped_by)
         np.testing.assert_allclose(r.packing.positions, ref.packing.positions, rtol=0, atol=1e-9)
         assert r.energy / k == pytest.approx(ref.energy, rel=1e-9)
@@ -125,11 +125,11 @@ def test_stiffness_outside_representable_range_is_refused(k):
     with pytest.raises(ValueError, match=r"k .*1e-100.*1e\+?100"):
         _core.evaluate(p.positions, p.radii, p.box, p.periodic, "harmonic", k)
     with pytest.raises(ValueError, match=r"k .*1e-100.*1e\+?100"):
-        fh.minimize(p, "fire", k=k)
+        fh.minimize(p, "fire", model=fh.Model(k=k))
 
 
 @pytest.mark.parametrize("k", [1e-100, 1e100])
 def test_stiffness_at_the_ends_of_the_range(k):
     p = vacancy_fcc()
-    r = fh.minimize(p, "cg", k=k)
+    r = fh.minimize(p, "cg", model=fh.Model(k=k))
     assert r.converged and r.max_force > 0.0

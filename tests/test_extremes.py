@@ -1,4 +1,4 @@
-"""Stability at the extremes (issue 7): a single vacancy, heavy dilution, strong size
+"""Stability at the extremes: a single vacancy, heavy dilution, strong size
 disorder, a hair above jamming, phi = 0.9, one fcc cell, overlaps of 1e-9 and N = 256,000.
 
 Every case checks: no NaN, convergence (or a clear error), force balance recomputed

@@ -163,7 +163,7 @@ def test_signal_stops_the_run_and_keeps_what_is_stored(tmp_path, signum, to_grou
 def test_write_error_stops_the_run_at_once(tmp_path):
     """A file-size limit makes the store's writes fail (EFBIG) as a full disk would."""
     tag = uuid.uuid4().hex
-    limit = 300_000  # bytes: the store's header and a few tiny records
+    limit = 20_000  # bytes: more than the store's header, less than any record file
 
     def small_files():
         resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))

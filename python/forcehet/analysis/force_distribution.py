@@ -54,6 +54,8 @@ SLAB_WIDTH = 2.0
 
 
 def _positive_forces(forces) -> np.ndarray:
+    if all(hasattr(forces, name) for name in ("force", "backbone", "rattlers")):
+        forces = forces.force[forces.backbone]  # a Contacts: its backbone contacts
     f = real_array(forces, "forces", (-1,))
     if f.size and np.any(f <= 0):
         raise ValueError("forces must be > 0 (contact force magnitudes)")
@@ -79,7 +81,8 @@ def force_distribution(
     """P(f) of one set of contact forces on linear and logarithmic bins.
 
     Args:
-        forces: (C,) contact force magnitudes F > 0 (units k d0), rattlers' contacts removed.
+        forces: (C,) contact force magnitudes F > 0 (units k d0), rattlers' contacts removed,
+            or a forcehet.Contacts (its backbone contacts are taken).
         mean: <F> to normalise by; default the mean of `forces` (per configuration).
         lin_width: width of the linear bins in f.
         log_bins_per_decade: bins a decade of f on the log bins.

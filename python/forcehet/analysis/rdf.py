@@ -26,7 +26,9 @@ def radial_distribution(
 
     Args:
         packing: a packing periodic along x, y and z; r in units of d0.
-        r_max: largest r, at most half the shortest box length (the default, capped at 5).
+        r_max: largest r, below half the shortest box length L_min / 2 (at r = L_min / 2 a
+            pair has two nearest images); default min(5, the largest multiple of the bin
+            width below L_min / 2).
         nbins: bins on [0, r_max); default r_max / 0.01.
         keep: (N,) bool mask of the particles to include (e.g. ~rattlers); default all.
 
@@ -37,11 +39,12 @@ def radial_distribution(
     if not all(packing.periodic):
         raise ValueError("packing: g(r) needs a box periodic along x, y and z")
     half = 0.5 * float(np.min(packing.box))
-    r_max = (
-        min(RDF_RMAX, half)
-        if r_max is None
-        else real_number(r_max, "r_max", low=0.0, high=half, low_open=True)
-    )
+    if r_max is None:
+        r_max = min(RDF_RMAX, RDF_WIDTH * (np.ceil(half / RDF_WIDTH) - 1.0))
+        if r_max <= 0.0:
+            r_max = 0.5 * half
+    else:
+        r_max = real_number(r_max, "r_max", low=0.0, high=half, low_open=True, high_open=True)
     nbins = max(1, round(r_max / RDF_WIDTH)) if nbins is None else integer(nbins, "nbins", low=1)
     if keep is None:
         keep = np.ones(packing.n, dtype=bool)

@@ -87,12 +87,10 @@ def _choose(cells, fraction, label, phi, seed, steps):
     return crystal, selected, np.array_split(selected, steps), params
 
 
-#: Default minimisers per regime, the fastest to the default tolerance measured in
-#: docs/tradeoffs.md at N = 2,000 and 16,384. CG for crystal-like packings (fewest seconds
-#: per decade of tolerance) and for amorphous ones deep in the jammed phase (A1 at N =
-#: 16,384: CG 7.3 s, L-BFGS 9.1 s, FIRE 15 s); L-BFGS near jamming (A2: the fastest at
-#: N = 2,000 on both seeds; at 16,384 214 s against CG's 387 s and FIRE's 179 s, whose step
-#: count there swings by 2-3x with round-off, and which missed 1e5 steps at N = 2,000).
+#: Default minimisers per regime, the fastest to the default tolerance in the measurements of
+#: docs/tradeoffs.md ("Which minimiser in which regime"): CG for crystal-like packings and
+#: for amorphous ones deep in the jammed phase; L-BFGS near jamming, where FIRE's step count
+#: swings with round-off.
 CRYSTAL_METHOD = "cg"
 AMORPHOUS_METHOD = "lbfgs"
 DEEP_AMORPHOUS_METHOD = "cg"

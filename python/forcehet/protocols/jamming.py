@@ -189,7 +189,7 @@ def jammed(
     if unknown:
         raise ValueError(f"jammed: unknown options {sorted(unknown)}")
     if phi_tol is None:
-        # Just above jamming p ~ 0.8 k dphi (harmonic, measured): a few % of the step needed.
+        # Just above jamming p ~ k dphi (harmonic): a few % of the step the target needs.
         phi_tol = delta_phi / 100.0 if delta_phi is not None else 1e-2 * pressure / k
     phi_tol = real_number(max(phi_tol, 1e-12), "phi_tol", low=0.0, low_open=True)
 
@@ -292,7 +292,7 @@ def _pressure_target(relax, best, phi_j, target, rtol, ftol, k, budget):
     StopCriteria, ftol used)."""
     lo, hi = phi_j, np.inf
     state = best
-    phi = phi_j + 2.0 * target / k  # measured p ~ 0.8 k (phi - phi_j): a little above target
+    phi = phi_j + 2.0 * target / k  # p ~ k (phi - phi_j) just above jamming: a little above
     for _ in range(max(budget, 2)):
         q, jammed_now, pres = relax.classify(state.with_phi(phi), BISECT_FTOL)
         if jammed_now and abs(pres / target - 1.0) <= 0.5 * rtol:

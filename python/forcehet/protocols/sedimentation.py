@@ -43,10 +43,10 @@ __all__ = [
 
 #: m g d0 / k of protocol (iii) (see the module docstring).
 DEFAULT_GRAVITY = 1e-4
-#: Damping of the sedimentation (1 / time). Particles above vacancies leave unstable
-#: equilibria at a rate ~ curvature / gamma, and the column's slow modes are underdamped below
-#: gamma ~ 0.1: measured on (5, 5, 8) cells with fraction 0.06, gamma = 0.03, 0.05, 0.1, 0.3, 1
-#: took 28k, 33k, 56k, 158k, 524k steps to static (dt = 0.1), all to the same phi.
+#: Damping of the sedimentation (sqrt(k / m)). Particles above vacancies leave unstable
+#: equilibria at a rate ~ curvature / gamma, so strong damping is slow; the column's slow modes
+#: are underdamped below gamma ~ 0.1, so a little below that is fastest, with the same final
+#: phi (the damping sweep is in docs/performance.md, "Dynamics").
 SEDIMENT_DAMPING = 0.05
 #: Static test of a sedimented packing: max |F_i| <= ftol <F> (mean contact force).
 SEDIMENT_FTOL = 1e-8

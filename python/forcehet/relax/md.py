@@ -37,11 +37,9 @@ from forcehet.relax.result import (
 from forcehet.system.model import Model, as_model
 from forcehet.system.packing import Packing
 
-#: Viscous damping of the quench (1 / time). Weakly disordered packings relax fastest with
-#: strong damping, amorphous ones with weak damping (slow modes underdamped). Measured at
-#: N = 2,048, dt = 0.1, ftol = 1e-10, steps to static for gamma = 0.1, 0.3, 1:
-#: C2: 4523, 1508, 452; C11 (0.24): 12198, 31210, 59346. 0.3 bounds the loss on both sides
-#: (docs/performance.md, Dynamics).
+#: Viscous damping of the quench (sqrt(k / m)). Weakly disordered packings relax fastest with
+#: strong damping, amorphous ones with weak damping (their slow modes are underdamped); 0.3
+#: bounds the loss on both sides (the sweep is in docs/performance.md, "Dynamics").
 DEFAULT_DAMPING = 0.3
 
 

@@ -29,7 +29,7 @@ def _progress(total: int, quiet: bool, desc: str):
     return tqdm(total=total, desc=desc, disable=quiet, unit="config", smoothing=0.1)
 
 
-#: Rough relative cost per particle of a job kind (measured on the quick scale): the dynamics
+#: Rough relative cost per particle of a job kind, to start the longest first: the dynamics
 #: runs and the amorphous packings near jamming take far longer than a crystal quench.
 _KIND_COST = {
     "sediment_amorphous": 40.0,
