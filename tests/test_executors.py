@@ -83,8 +83,8 @@ def _leaves(value, path=""):
             yield f"{path}.{name}", np.asarray(getattr(value, name))
     elif isinstance(value, dict):
         for k in sorted(value, key=str):
-            if not str(k).endswith("wall_time"):  # timings: the only fields not a function
-                yield from _leaves(value[k], f"{path}/{k}")  # of the job
+            if not str(k).endswith(("wall_time", "cpu_time")):  # timings: the only fields not
+                yield from _leaves(value[k], f"{path}/{k}")  # a function of the job
     elif isinstance(value, (list, tuple)):
         for i, v in enumerate(value):
             yield from _leaves(v, f"{path}[{i}]")

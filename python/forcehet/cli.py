@@ -132,6 +132,14 @@ def _cmd_reproduce(args) -> int:
         raise UsageError(f"--scale must be one of {list(SCALES)}, got {args.scale!r}")
     if args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    if args.estimate:
+        from forcehet.study.costs import format_estimate
+        from forcehet.study.reproduce import STORE_NAME, estimate
+
+        store = Path(args.out) / STORE_NAME
+        print(f"scale {args.scale}: the jobs not yet in {store}, by the cost model")
+        print(format_estimate(estimate(args.scale, store, workers=args.workers)))
+        return 0
     if args.scheduler is not None:
         _check_scheduler(args.scheduler)
     out = _writable_dir(args.out)
@@ -367,6 +375,11 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         default=min(2, os.cpu_count() or 1),
         help="local worker processes (default: %(default)s)",
+    )
+    r.add_argument(
+        "--estimate",
+        action="store_true",
+        help="print the predicted time per job class and in total (cost model), run nothing",
     )
     r.add_argument(
         "--scheduler", default=None, help="Dask scheduler address (needs dask[distributed])"

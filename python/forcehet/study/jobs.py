@@ -81,7 +81,7 @@ def _make(job: Job):
 
 def run_job(job: Job) -> dict:
     """Make, measure and package one job (runs in a worker)."""
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     packing, relaxation, extra = _make(job)
     c, obs = _measure(packing, job.params, skip_modes="omega" in extra)
     obs.update({k: v for k, v in extra.items() if isinstance(v, (int, float, np.ndarray))})
@@ -91,6 +91,7 @@ def run_job(job: Job) -> dict:
         "params": dict(job.params),
         "seed": job.params.get("seed"),
         "wall_time": time.perf_counter() - t0,
+        "cpu_time": time.process_time() - cpu0,
         "protocol_params": {k: v for k, v in extra.items() if not isinstance(v, np.ndarray)},
     }
     return {

@@ -11,9 +11,8 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
-import numpy as np
-
 from forcehet import __version__
+from forcehet.study.costs import CostModel
 from forcehet.study.plan import jobs as plan_jobs
 from forcehet.study.plan import scale as get_scale
 from forcehet.study.sweep import Terminated, run_jobs
@@ -23,28 +22,15 @@ log = logging.getLogger(__name__)
 STORE_NAME = "study.h5"
 
 
-def _progress(total: int, quiet: bool, desc: str):
+def _progress(total: float, quiet: bool, desc: str):
     from tqdm import tqdm
 
-    return tqdm(total=total, desc=desc, disable=quiet, unit="config", smoothing=0.1)
-
-
-#: Rough relative cost per particle of a job kind, to start the longest first: the dynamics
-#: runs and the amorphous packings near jamming take far longer than a crystal quench.
-_KIND_COST = {
-    "sediment_amorphous": 40.0,
-    "sediment": 10.0,
-    "glass": 10.0,
-    "melted_crystal": 10.0,
-    "amorphous": 5.0,
-}
-
-
-def _cost_estimate(job) -> float:
-    p = job.params
-    cells = p.get("cells", 1)
-    n = p.get("n") or 4 * int(np.prod(np.broadcast_to(cells, (3,))))
-    return _KIND_COST.get(job.kind, 1.0) * n
+    # The bar counts predicted CPU seconds (study.costs), so its rate and ETA follow the cost
+    # model rather than treating a crystal quench and a sedimentation alike.
+    return tqdm(
+        total=round(total, 1), desc=desc, disable=quiet, unit="cost-s", smoothing=0.1,
+        bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} predicted s [{elapsed}<{remaining}{postfix}]",
+    )  # fmt: skip
 
 
 class Interrupted(BaseException):
@@ -139,9 +125,15 @@ def compute(
         todo = [j for j in plan if j.key not in store]
         before = len(plan) - len(todo)
         # Longest first, so that the pool does not end waiting on one slow job.
-        todo.sort(key=_cost_estimate, reverse=True)
-        log.info("%d configurations to compute", len(todo))
-        bar = _progress(len(todo), quiet, f"reproduce {scale_name}")
+        costs = CostModel()
+        predicted = {j.key: costs.predict(j) for j in todo}
+        todo.sort(key=lambda j: predicted[j.key], reverse=True)
+        log.info(
+            "%d configurations to compute, about %.0f CPU s by the cost model",
+            len(todo),
+            sum(predicted.values()),
+        )
+        bar = _progress(sum(predicted.values()), quiet, f"reproduce {scale_name}")
         done = 0
         try:
             with contextlib.closing(
@@ -166,7 +158,7 @@ def compute(
                             "stopped"
                         ) from err
                     done += 1
-                    bar.update(1)
+                    bar.update(predicted[job.key])
                     bar.set_postfix_str(job.key)
         except (KeyboardInterrupt, Terminated) as stop:
             signum = getattr(stop, "signum", signal.SIGINT)
@@ -213,3 +205,15 @@ def reproduce(
         total = len(plan_jobs(get_scale(scale_name)))
         signum = getattr(stop, "signum", signal.SIGINT)
         raise Interrupted(signum, total, total, out / STORE_NAME, drawing=True) from None
+
+
+def estimate(scale_name: str, store_path=None, *, workers: int = 1) -> dict:
+    """The cost model's prediction for the jobs of a scale that the store (if given and
+    present) does not hold yet, before anything runs (study.costs.CostModel.estimate)."""
+    from forcehet.store.results import Store
+
+    plan = plan_jobs(get_scale(scale_name))
+    if store_path is not None and Path(store_path).exists():
+        with Store(store_path, mode="r") as store:
+            plan = [j for j in plan if j.key not in store]
+    return CostModel().estimate(plan, workers=workers)

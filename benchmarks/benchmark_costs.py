@@ -1,0 +1,93 @@
+"""Calibrate the study's cost model (forcehet.study.costs): CPU seconds per job class against
+the particle number, written to python/forcehet/study/costs.json.
+
+Sources of (N, CPU s) points, each kept with its origin in the file:
+- the records of finished stores given with --stores (every record keeps its CPU time):
+  typically `forcehet reproduce --scale tiny` and `--scale quick`;
+- extra jobs this script runs and times itself at small sizes, for the classes the tiny and
+  quick scales do not hold (the quenched-MD variants of protocols i and ii);
+- single measurements at the study's size documented in docs/performance.md and
+  docs/tradeoffs.md (ANCHORS below), which pin the extrapolation where the small sizes alone
+  would have to guess.
+
+Usage: python benchmarks/benchmark_costs.py --stores TINY/study.h5 QUICK/study.h5
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+from forcehet.study.costs import CALIBRATION, calibrate, job_class, job_size
+from forcehet.study.jobs import run_job
+from forcehet.study.plan import Job
+
+#: (class, N, CPU s, source): measurements at the study's size from the docs.
+ANCHORS = [
+    ("i-min-weak", 16384, 0.4, "docs/performance.md, protocols at the study's size: C2, CG"),
+    ("i-min-weak", 16384, 0.7, "docs/performance.md, protocols at the study's size: C6, CG"),
+    ("i-min-strong", 16384, 17.1, "docs/performance.md, protocols at the study's size: C8, CG"),
+    ("i-min-strong", 16384, 23.8, "docs/performance.md, protocols at the study's size: C10, CG"),
+    ("i-min-strong", 16384, 10.8, "docs/performance.md, protocols at the study's size: C11, CG"),
+    ("A1", 16384, 7.3, "docs/tradeoffs.md, which minimiser in which regime: A1, CG"),
+    ("A2", 16384, 214.0, "docs/tradeoffs.md, which minimiser in which regime: A2, L-BFGS"),
+    ("sediment", 32000, 199.0, "docs/performance.md, dynamics: protocol (iii) C6 (core time)"),
+    ("sediment", 32000, 152.0, "docs/performance.md, dynamics: protocol (iii) C2 (core time)"),
+    ("sediment_amorphous", 4000, 420.0, "docs/performance.md, dynamics: GA N = 4,000 (wall)"),
+    ("i-md-weak", 256000, 157.0, "docs/performance.md, dynamics: quenched MD, C2, 40^3 cells"),
+]
+
+
+def md_calibration_jobs() -> list:
+    """Quenched-MD variants of protocols (i) and (ii) at three small sizes, weak and strong."""
+    jobs = []
+    for kind in ("vacancies", "bidisperse"):
+        for cells in (3, 5, 8):
+            for label in ("C2", "C11"):
+                params = {"cells": cells, "label": label, "seed": 0, "method": "md"}
+                jobs.append(Job(f"calibration/{kind}/{cells}/{label}", kind, params))
+    return jobs
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--stores", nargs="*", default=[], help="finished stores to read")
+    ap.add_argument("--out", default=str(CALIBRATION))
+    ap.add_argument("--no-md", action="store_true", help="skip the MD calibration runs")
+    args = ap.parse_args()
+
+    points: dict = {}
+    sources: dict = {}
+    for cls, pts in calibrate(args.stores).items():
+        points.setdefault(cls, []).extend(pts)
+        sources.setdefault(cls, []).extend(["store"] * len(pts))
+    if not args.no_md:
+        for job in md_calibration_jobs():
+            t0 = time.process_time()
+            run_job(job)
+            seconds = time.process_time() - t0
+            cls = job_class(job)
+            points.setdefault(cls, []).append((job_size(job), seconds))
+            sources.setdefault(cls, []).append("benchmark_costs.py run")
+            print(f"{job.key}: {seconds:.2f} CPU s ({cls})", flush=True)
+    for cls, n, seconds, source in ANCHORS:
+        points.setdefault(cls, []).append((n, seconds))
+        sources.setdefault(cls, []).append(source)
+    out = {
+        "made_by": "python benchmarks/benchmark_costs.py "
+        + " ".join(["--stores", *args.stores] if args.stores else []),
+        "time_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "load_average": os.getloadavg()[0],
+        "classes": {k: [list(p) for p in v] for k, v in sorted(points.items())},
+        "sources": {k: v for k, v in sorted(sources.items())},
+    }
+    Path(args.out).write_text(json.dumps(out, indent=1) + "\n")
+    print(f"calibration of {len(points)} classes in {args.out}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,182 @@
+"""A cost model of the study's jobs: the CPU seconds a job will take, predicted from
+configurations measured at smaller sizes, so that a reproduction says what it will cost before
+anything runs (``forcehet reproduce --estimate``) and its progress bar counts predicted
+seconds rather than configurations.
+
+Each job falls into a class (the protocol, the regime of disorder, the relaxation path).
+Within a class the cost is modelled as a power law in the particle number, t = a N^alpha,
+fitted in log-log to the measured (N, CPU s) points of that class (the calibration:
+``costs.json`` beside this module, made by ``benchmarks/benchmark_costs.py`` from stores of
+the smaller scales, each record of which keeps its CPU time). A class measured at one size
+only scales linearly in N; a class never measured borrows the nearest class's law and the
+estimate says so. Predictions beyond the measured sizes are extrapolations: the estimate
+reports the largest N each class was measured at.
+"""
+
+from __future__ import annotations
+
+import json
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from forcehet.protocols.labels import WEAK_LABELS
+from forcehet.study.plan import Job
+
+CALIBRATION = Path(__file__).with_name("costs.json")
+#: The class whose law stands in for a class without measurements.
+FALLBACK = {"i-md-strong": "i-md-weak", "ii-md-strong": "ii-md-weak", "ii-md-weak": "i-md-weak"}
+
+
+def job_size(job: Job) -> int:
+    """The number of particles N of a job (before any removal)."""
+    p = job.params
+    if "n" in p:
+        return int(p["n"])
+    cells = np.broadcast_to(np.asarray(p.get("cells", 1)), (3,))
+    return 4 * int(np.prod(cells))
+
+
+def job_class(job: Job) -> str:
+    """The cost class of a job: protocol, regime and relaxation path."""
+    p = job.params
+    if job.kind in ("vacancies", "bidisperse"):
+        proto = "i" if job.kind == "vacancies" else "ii"
+        regime = "weak" if p.get("label") in WEAK_LABELS else "strong"
+        path = p.get("method", "default")
+        path = "md" if path == "md" else "min"
+        steps = int(p.get("steps", 1))
+        return f"{proto}-{path}-{regime}" + (f"-steps{steps}" if steps > 1 else "")
+    if job.kind == "amorphous":
+        return "A1" if float(p.get("phi", 0.0)) >= 0.70 else "A2"
+    return job.kind
+
+
+def load_calibration(path=CALIBRATION) -> dict:
+    """{class: [(N, cpu seconds), ...]} from a calibration file (empty if there is none)."""
+    path = Path(path)
+    if not path.is_file():
+        return {}
+    data = json.loads(path.read_text())
+    return {k: [tuple(map(float, point)) for point in v] for k, v in data["classes"].items()}
+
+
+def fit_law(points) -> tuple:
+    """(a, alpha) of t = a N^alpha through the (N, t) points: least squares in log-log over
+    distinct sizes (per-size medians), alpha = 1 when only one size was measured."""
+    by_n = defaultdict(list)
+    for n, t in points:
+        if n > 0 and t > 0:
+            by_n[n].append(t)
+    if not by_n:
+        raise ValueError("fit_law: no (N > 0, t > 0) point")
+    ns = np.array(sorted(by_n), dtype=float)
+    ts = np.array([np.median(by_n[n]) for n in sorted(by_n)])
+    if ns.size == 1:
+        return float(ts[0] / ns[0]), 1.0
+    alpha, log_a = np.polyfit(np.log(ns), np.log(ts), 1)
+    return float(np.exp(log_a)), float(alpha)
+
+
+class CostModel:
+    """Predicted CPU seconds of jobs from a calibration ({class: [(N, seconds), ...]})."""
+
+    def __init__(self, calibration: dict | None = None):
+        self.calibration = load_calibration() if calibration is None else dict(calibration)
+        self.laws = {k: fit_law(v) for k, v in self.calibration.items() if v}
+
+    def law(self, cls: str) -> tuple:
+        """(a, alpha, source class) for a class (a fallback's when the class is unmeasured)."""
+        seen = cls
+        while seen not in self.laws and seen in FALLBACK:
+            seen = FALLBACK[seen]
+        if seen not in self.laws:
+            base = cls.split("-steps")[0]
+            seen = base if base in self.laws else None
+        if seen is None:
+            return 1e-4, 1.0, None  # no data at all: 0.1 ms per particle, marked unmeasured
+        a, alpha = self.laws[seen]
+        return a, alpha, seen
+
+    def predict(self, job: Job) -> float:
+        """CPU seconds of one job."""
+        cls = job_class(job)
+        a, alpha, _ = self.law(cls)
+        factor = int(job.params.get("steps", 1)) if "-steps" in cls and cls not in self.laws else 1
+        return float(a * job_size(job) ** alpha * factor)
+
+    def estimate(self, jobs, workers: int = 1) -> dict:
+        """Per class: jobs, N, seconds each (median), total; and the totals: CPU seconds and a
+        wall-time bound on `workers` cores, max(total / workers, the longest job)."""
+        rows = defaultdict(lambda: {"jobs": 0, "n": set(), "seconds": []})
+        for job in jobs:
+            row = rows[job_class(job)]
+            row["jobs"] += 1
+            row["n"].add(job_size(job))
+            row["seconds"].append(self.predict(job))
+        table = {}
+        for cls, row in sorted(rows.items()):
+            _, alpha, source = self.law(cls)
+            measured = [n for n, _ in self.calibration.get(source, [])] if source else []
+            table[cls] = {
+                "jobs": row["jobs"],
+                "n": sorted(row["n"]),
+                "seconds_each": float(np.median(row["seconds"])),
+                "seconds": float(np.sum(row["seconds"])),
+                "alpha": alpha,
+                "law_from": source,
+                "measured_up_to_n": int(max(measured)) if measured else None,
+            }
+        total = float(sum(r["seconds"] for r in table.values()))
+        longest = max((max(r["seconds"]) for r in rows.values()), default=0.0)
+        return {
+            "classes": table,
+            "cpu_seconds": total,
+            "workers": int(workers),
+            "wall_seconds": max(total / max(1, workers), longest),
+            "longest_job_seconds": float(longest),
+        }
+
+
+def calibrate(stores) -> dict:
+    """{class: [(N, cpu seconds), ...]} from the records of finished stores (their metadata
+    keeps each job's kind, parameters and CPU time)."""
+    from forcehet.store.results import Store
+
+    out = defaultdict(list)
+    for path in stores:
+        with Store(path, mode="r") as store:
+            for key in store.keys():
+                meta = store.metadata_of(key)
+                seconds = meta.get("cpu_time", meta.get("wall_time"))
+                if seconds is None:
+                    continue
+                job = Job(key, str(meta["kind"]), dict(meta.get("params") or {}))
+                out[job_class(job)].append((job_size(job), float(seconds)))
+    return dict(out)
+
+
+def format_estimate(est: dict) -> str:
+    """The estimate as a table for the terminal."""
+    lines = [
+        f"{'class':<20} {'jobs':>5} {'N':>16} {'each':>10} {'total':>10}  law (measured up to N)",
+    ]
+    for cls, r in est["classes"].items():
+        ns = "/".join(str(n) for n in r["n"][:3])
+        src = r["law_from"] or "unmeasured"
+        src += f", N <= {r['measured_up_to_n']}" if r["measured_up_to_n"] else ""
+        lines.append(
+            f"{cls:<20} {r['jobs']:>5} {ns:>16} {_hms(r['seconds_each']):>10} "
+            f"{_hms(r['seconds']):>10}  N^{r['alpha']:.2f} from {src}"
+        )
+    lines.append(
+        f"total {_hms(est['cpu_seconds'])} CPU; on {est['workers']} worker(s) at least "
+        f"{_hms(est['wall_seconds'])} (longest job {_hms(est['longest_job_seconds'])})"
+    )
+    return "\n".join(lines)
+
+
+def _hms(seconds: float) -> str:
+    s = round(seconds)
+    return f"{s // 3600}h{s % 3600 // 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
