@@ -8,7 +8,7 @@ import pytest
 import forcehet as fh
 from forcehet.figures.network import draw_force_network
 from forcehet.interop import widget
-from forcehet.interop.widget import contact_segments
+from forcehet.system.contact_network import contact_segments
 
 
 @pytest.fixture(scope="module")

@@ -19,16 +19,8 @@ from matplotlib.cm import ScalarMappable
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 
-from forcehet.system.contact_network import contact_arrays
+from forcehet.system.contact_network import contact_arrays, contact_segments, wrapped_positions
 from forcehet.system.packing import Packing
-
-
-def _wrapped(packing: Packing) -> np.ndarray:
-    pos = np.array(packing.positions, dtype=np.float64)
-    for axis, (length, periodic) in enumerate(zip(packing.box, packing.periodic)):
-        if periodic:
-            pos[:, axis] = np.mod(pos[:, axis], length)
-    return pos
 
 
 def _network(packing: Packing, contacts):
@@ -36,15 +28,8 @@ def _network(packing: Packing, contacts):
     c = contact_arrays(contacts, packing.n)
     if c is None:
         raise ValueError("contacts: the force network needs contacts, got None")
-    branch = getattr(contacts, "branch", None)
-    if branch is None and isinstance(contacts, dict):
-        branch = contacts.get("branch")
-    if branch is None:
-        branch = packing.positions[c["j"]] - packing.positions[c["i"]]
-        for axis, (length, periodic) in enumerate(zip(packing.box, packing.periodic)):
-            if periodic:
-                branch[:, axis] -= length * np.round(branch[:, axis] / length)
-    branch = np.asarray(branch, dtype=np.float64).reshape(-1, 3)
+    start, end, _ = contact_segments(packing, contacts)
+    branch = end - start
     rattlers = getattr(contacts, "rattlers", None)
     if rattlers is None and isinstance(contacts, dict):
         rattlers = contacts.get("rattlers")
@@ -93,7 +78,7 @@ def draw_force_network(
     if axis not in (0, 1, 2):
         raise ValueError(f"axis must be 0, 1 or 2 (x, y, z), got {axis!r}")
     i, _, force, branch, rattlers = _network(packing, contacts)
-    pos = _wrapped(packing)
+    pos = wrapped_positions(packing)
     scale = float(np.mean(force)) if force.size else 1.0
     scale = scale if scale > 0 else 1.0
     norm = Normalize(0.0, float(force.max()) if force.size else 1.0)

@@ -10,43 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from forcehet.system.contact_network import contact_arrays
+from forcehet.system.contact_network import contact_segments, wrapped_positions
 from forcehet.system.packing import Packing
-
-
-def wrapped_positions(packing: Packing) -> np.ndarray:
-    """(N, 3) positions wrapped into [0, L) along the periodic axes (unchanged elsewhere)."""
-    pos = np.array(packing.positions, dtype=np.float64)
-    for axis, (length, periodic) in enumerate(zip(packing.box, packing.periodic)):
-        if periodic:
-            pos[:, axis] = np.mod(pos[:, axis], length)
-    return pos
-
-
-def branch_vectors(packing: Packing, i: np.ndarray, j: np.ndarray) -> np.ndarray:
-    """(C, 3) minimum-image vectors from particle i to particle j (d0)."""
-    d = packing.positions[j] - packing.positions[i]
-    for axis, (length, periodic) in enumerate(zip(packing.box, packing.periodic)):
-        if periodic:
-            d[:, axis] -= length * np.round(d[:, axis] / length)
-    return d
-
-
-def contact_segments(packing: Packing, contacts):
-    """The force network as segments: (starts (C, 3), ends (C, 3), force (C,)), from each
-    wrapped particle i along the contact's branch vector (the Contacts' own branch r_ij when
-    given, else the minimum image)."""
-    c = contact_arrays(contacts, packing.n)
-    if c is None:
-        raise ValueError("contacts: the force network needs contacts, got None")
-    branch = getattr(contacts, "branch", None)
-    if branch is None and isinstance(contacts, dict):
-        branch = contacts.get("branch")
-    if branch is None:
-        branch = branch_vectors(packing, c["i"], c["j"])
-    branch = np.asarray(branch, dtype=np.float64).reshape(-1, 3)
-    start = wrapped_positions(packing)[c["i"]]
-    return start, start + branch, c["force"]
 
 
 def widget(packing: Packing, contacts=None, *, rattlers=None, colormap=None, height=512):
