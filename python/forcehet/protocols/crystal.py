@@ -63,6 +63,19 @@ def _finish(protocol, initial, params, method, ftol, model, minimize_kwargs, sel
     )
 
 
+def _requench(crystal, batches, change, phi, method, ftol, model, minimize_kwargs):
+    """Apply `change` (current packing, batch of original indices) -> packing batch by batch,
+    each time compressing back to phi and minimising; (the first packing minimised, the last
+    minimisation)."""
+    current, result, initial = crystal, None, None
+    for batch in batches:
+        current = change(current, batch).with_phi(phi)
+        initial = current if initial is None else initial
+        result = minimize(current, method=method, ftol=ftol, model=model, **minimize_kwargs)
+        current = result.packing
+    return initial, result
+
+
 def _choose(cells, fraction, label, phi, seed, steps):
     fraction, label = _fraction(fraction, label)
     phi = real_number(phi, "phi", low=0.0, high=1.0, low_open=True, high_open=True)
@@ -136,14 +149,16 @@ def vacancies(
     """
     model = as_model(model)
     crystal, selected, batches, params = _choose(cells, fraction, label, phi, seed, steps)
-    alive = np.arange(crystal.n)
-    current, result, initial = crystal, None, None
-    for batch in batches:
-        stays = ~np.isin(alive, batch)
-        current, alive = current.subset(stays).with_phi(params["phi"]), alive[stays]
-        initial = current if initial is None else initial
-        result = minimize(current, method=method, ftol=ftol, model=model, **minimize_kwargs)
-        current = result.packing
+    alive = [np.arange(crystal.n)]  # original index of each particle still there
+
+    def remove(current: Packing, batch: np.ndarray) -> Packing:
+        stays = ~np.isin(alive[0], batch)
+        alive[0] = alive[0][stays]
+        return current.subset(stays)
+
+    initial, result = _requench(
+        crystal, batches, remove, params["phi"], method, ftol, model, minimize_kwargs
+    )
     params.update(protocol="vacancies", n_removed=int(selected.size))
     return _finish(
         "vacancies", initial, params, method, ftol, model, minimize_kwargs, selected, result
@@ -179,15 +194,15 @@ def bidisperse(
     shrink = real_number(shrink, "shrink", low=0.0, high=1.0, low_open=True, high_open=True)
     model = as_model(model)
     crystal, selected, batches, params = _choose(cells, fraction, label, phi, seed, steps)
-    current, result, initial = crystal, None, None
-    for batch in batches:
+
+    def resize(current: Packing, batch: np.ndarray) -> Packing:
         radii = current.radii.copy()
         radii[batch] *= 1.0 - shrink
-        current = Packing(current.positions, radii, current.box, current.periodic)
-        current = current.with_phi(params["phi"])
-        initial = current if initial is None else initial
-        result = minimize(current, method=method, ftol=ftol, model=model, **minimize_kwargs)
-        current = result.packing
+        return Packing(current.positions, radii, current.box, current.periodic)
+
+    initial, result = _requench(
+        crystal, batches, resize, params["phi"], method, ftol, model, minimize_kwargs
+    )
     params.update(
         protocol="bidisperse",
         shrink=shrink,
