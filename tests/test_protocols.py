@@ -208,3 +208,27 @@ def test_study_size_c6_on_one_core_within_60_s():
 def test_a2_fire_seed_5():
     r = protocols.amorphous(2000, 0.64, seed=5)
     assert r.jammed
+
+
+def test_removal_in_one_step_is_the_study_protocol_bit_for_bit():
+    # Protocol (i) written out by hand: choose, remove, compress back, minimise with CG.
+    crystal = fh.fcc(4, phi=0.742)
+    rng = np.random.default_rng(5)
+    chosen = rng.choice(crystal.n, size=int(np.floor(0.09 * crystal.n + 0.5)), replace=False)
+    keep = np.ones(crystal.n, dtype=bool)
+    keep[chosen] = False
+    by_hand = fh.minimize(crystal.subset(keep).with_phi(0.742), method="cg").packing
+    assert protocols.vacancies(4, label="C7", seed=5, steps=1).packing == by_hand
+
+
+@pytest.mark.parametrize("kind", ["vacancies", "bidisperse"])
+def test_removal_in_several_steps(kind):
+    one = getattr(protocols, kind)(4, label="C9", seed=2)
+    three = getattr(protocols, kind)(4, label="C9", seed=2, steps=3)
+    assert three.params["n_removed"] == one.params["n_removed"]
+    assert three.packing.n == one.packing.n and three.minimization.converged
+    assert np.array_equal(three.selected, one.selected)  # the same particles, in batches
+    assert not np.array_equal(three.packing.positions, one.packing.positions)
+    assert protocols.remake(three.params).packing == three.packing
+    with pytest.raises(ValueError, match="steps"):
+        getattr(protocols, kind)(4, label="C9", seed=2, steps=0)
