@@ -1,0 +1,58 @@
+"""The cost model of the study's jobs and `reproduce --estimate`."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from forcehet.study.costs import CostModel, fit_law, job_class, job_size, load_calibration
+from forcehet.study.plan import Job, jobs, scale
+
+
+def test_power_law_fit_recovers_the_exponent():
+    n = np.array([100.0, 1000.0, 10000.0])
+    a, alpha = fit_law(list(zip(n, 3e-4 * n**1.5)))
+    assert alpha == pytest.approx(1.5, rel=1e-12) and a == pytest.approx(3e-4, rel=1e-10)
+    # one size only: linear in N
+    assert fit_law([(200.0, 2.0), (200.0, 4.0)]) == pytest.approx((3.0 / 200.0, 1.0))
+    with pytest.raises(ValueError):
+        fit_law([(0.0, 1.0)])
+
+
+def test_job_classes_and_sizes():
+    assert job_class(Job("k", "vacancies", {"cells": 4, "label": "C2"})) == "i-min-weak"
+    assert job_class(Job("k", "bidisperse", {"cells": 4, "label": "C11", "method": "md"})) == (
+        "ii-md-strong"
+    )
+    assert job_class(Job("k", "amorphous", {"n": 10, "phi": 0.64})) == "A2"
+    assert job_size(Job("k", "sediment", {"cells": (2, 3, 4)})) == 96
+    assert job_size(Job("k", "amorphous", {"n": 77, "phi": 0.742})) == 77
+
+
+def test_estimate_grows_with_the_scale_and_bounds_the_wall_time():
+    model = CostModel({"i-min-weak": [(100, 0.1), (1000, 1.0)]})
+    small = model.estimate([Job("a", "vacancies", {"cells": 3, "label": "C2"})] * 4, workers=2)
+    big = model.estimate([Job("a", "vacancies", {"cells": 9, "label": "C2"})] * 4, workers=2)
+    assert big["cpu_seconds"] > small["cpu_seconds"] > 0
+    assert big["wall_seconds"] == pytest.approx(big["cpu_seconds"] / 2)
+    assert big["classes"]["i-min-weak"]["alpha"] == pytest.approx(1.0)
+
+
+def test_the_shipped_calibration_covers_every_class_of_the_paper_scale():
+    calibration = load_calibration()
+    classes = {job_class(j) for j in jobs(scale("paper"))}
+    assert classes <= set(calibration), classes - set(calibration)
+
+
+def test_cli_estimate_runs_nothing(tmp_path):
+    r = subprocess.run(
+        [sys.executable, "-m", "forcehet.cli", "reproduce", "--scale", "paper", "--estimate",
+         "--out", str(tmp_path)],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "total" in r.stdout and "A2" in r.stdout
+    assert not any(tmp_path.iterdir())
