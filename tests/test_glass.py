@@ -4,9 +4,22 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.stats import ks_2samp
 
 import forcehet as fh
-from forcehet.protocols.heat_quench import fcc_order, glass, melted_crystal
+from forcehet.analysis.observe import observe
+from forcehet.analysis.order import bond_order
+from forcehet.protocols.heat_quench import ORDER_BAND, fcc_order, glass, melted_crystal
+
+#: Fig. 8's claim, as tested: the two P(f) of f = F / <F> (backbone contacts) lie within this
+#: Kolmogorov-Smirnov distance, and their standard deviations within 10%.
+KS_MAX = 0.1
+
+
+def _f(packing):
+    c = fh.contacts(packing)
+    force = np.asarray(c.force)[np.asarray(c.backbone, dtype=bool)]
+    return force / force.mean()
 
 
 def test_fcc_order_of_crystal_and_random():
@@ -33,17 +46,62 @@ def test_glass_is_jammed_amorphous_and_seeded():
     assert np.array_equal(again.packing.positions, r.packing.positions)
 
 
-def test_crystal_below_melting_stays_fcc():
-    r = melted_crystal(3, temperature=1e-3, time=20.0, seed=1, target_order=None)
-    assert r.heating_time == pytest.approx(20.0)
-    assert r.order_hot > 0.9 and r.order_final > 0.999
-    assert r.jammed and fh.contacts(r.packing).z_mean == pytest.approx(12.0)
+@pytest.fixture(scope="module")
+def fig8_pair():
+    """The quick scale's pair, N = 2,048 each (a few seconds each)."""
+    return glass(2048, seed=0), melted_crystal(8, seed=0)
 
 
-def test_melting_stops_at_target_order():
-    r = melted_crystal(4, temperature=0.02, time=200.0, seed=2, target_order=0.2, check_every=1.0)
-    assert r.order_hot <= 0.2 and r.heating_time < 200.0
-    assert r.jammed and r.params["target_order"] == 0.2
+def test_melted_crystal_stays_partly_ordered(fig8_pair):
+    g, m = fig8_pair
+    assert m.protocol == "melted_crystal" and m.jammed and m.minimization.converged
+    assert m.packing.phi == pytest.approx(0.742, rel=1e-12)
+    low, high = ORDER_BAND
+    # the crystal-like fraction of the result lies in the band and is said to
+    assert low <= m.order_final <= high
+    assert m.order_in_band == 1 and m.order_note == ""
+    assert m.order_final == pytest.approx(bond_order(m.packing)["crystalline_fraction"])
+    # a recrystallised box would be ~1 here; the glass is amorphous
+    assert bond_order(g.packing)["crystalline_fraction"] < 0.1
+    assert m.kept_fraction == pytest.approx(0.2, abs=0.02)
+
+
+def test_melted_crystal_has_the_glass_force_distribution(fig8_pair):
+    g, m = fig8_pair
+    fg, fm = _f(g.packing), _f(m.packing)
+    assert ks_2samp(fg, fm).statistic < KS_MAX
+    assert fm.std() == pytest.approx(fg.std(), rel=0.1)
+
+
+def test_melted_crystal_structure_differs_from_the_glass(fig8_pair):
+    g, m = fig8_pair
+    obs = {k: observe(r.packing) for k, r in (("glass", g), ("melted", m))}
+    far = {}
+    for k, o in obs.items():
+        r = o["r_centres"]
+        far[k] = np.sqrt(np.mean((o["g_r"][r > 3.0] - 1.0) ** 2))
+    # long-range oscillations of g(r) and the crystal's angles in P(theta)
+    assert far["melted"] > 1.5 * far["glass"]
+    assert obs["melted"]["collinear_fraction"] > 1.5 * obs["glass"]["collinear_fraction"]
+
+
+def test_melted_crystal_says_when_it_leaves_the_band():
+    # a seed too large for its box takes the whole box while the packing relaxes
+    big = melted_crystal(6, seed=0, crystal_fraction=0.45, time=30.0)
+    assert big.order_final > ORDER_BAND[1]
+    assert big.order_in_band == 0 and "above" in big.order_note
+    # below melting the "melt" stays crystal too: flagged, not passed off as partly melted
+    cold = melted_crystal(4, seed=1, temperature=1e-3, time=10.0)
+    assert cold.order_final > 0.99 and cold.order_in_band == 0
+    assert cold.heating_time == pytest.approx(10.0)
+    assert cold.jammed and fh.contacts(cold.packing).z_mean == pytest.approx(12.0)
+
+
+def test_melted_crystal_is_seeded():
+    a = melted_crystal(4, seed=2, time=20.0, crystal_fraction=0.3)
+    b = melted_crystal(4, seed=2, time=20.0, crystal_fraction=0.3)
+    assert np.array_equal(a.packing.positions, b.packing.positions)
+    assert a.params["seed"] == 2 and a.params["order_band"] == ORDER_BAND
 
 
 def test_bad_input():
@@ -51,7 +109,26 @@ def test_bad_input():
         glass(10, temperature=-1.0)
     with pytest.raises(ValueError, match="temperature"):
         melted_crystal(2, temperature=0.0)
-    with pytest.raises(ValueError, match="target_order"):
-        melted_crystal(2, target_order=1.5)
     with pytest.raises(ValueError, match="time"):
         melted_crystal(2, time=-1.0)
+    with pytest.raises(ValueError, match="crystal_fraction"):
+        melted_crystal(3, crystal_fraction=1.5)
+    with pytest.raises(ValueError, match="crystal_fraction"):
+        melted_crystal(3, crystal_fraction=0.6)  # the sphere would not fit the box
+    with pytest.raises(ValueError, match="crystal_fraction"):
+        melted_crystal(1, crystal_fraction=0.01)  # keeps no lattice site
+    with pytest.raises(ValueError, match="order_band"):
+        melted_crystal(3, order_band=(0.7, 0.3))
+    with pytest.raises(ValueError, match="order_band"):
+        melted_crystal(3, order_band=0.5)
+    with pytest.raises(ValueError, match="method"):
+        melted_crystal(3, method="md")
+
+
+def test_fig8_ks_distance_is_scipys():
+    from forcehet.figures.dynamics import ks_distance
+
+    rng = np.random.default_rng(4)
+    a, b = rng.exponential(size=3000), rng.gamma(2.0, 0.5, size=2000)
+    assert ks_distance(a, b) == pytest.approx(ks_2samp(a, b).statistic, abs=1e-12)
+    assert ks_distance(a, a) == 0.0

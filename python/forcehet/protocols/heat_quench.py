@@ -1,33 +1,46 @@
 """Fig. 8 of the study: a soft-sphere glass (a liquid quenched fast to T = 0) and a
 partially melted fcc crystal quenched back to T = 0, both at phi = 0.742 in a periodic box.
 
-Temperatures are in k d0^2 (k_B = 1), times in sqrt(m / k). Measured with this code
-(Langevin, gamma = 0.1, dt = 0.1, phi = 0.742): perfect fcc superheats up to T ~ 0.01 and
-melts within ~100-150 time units at T = 0.011-0.012 (N = 2,048), and at once at T >= 0.013.
-The liquid's default T = 0.05 is well above that. Crystallinity is measured by the fcc Bragg
-amplitude ``fcc_order`` (1 for the perfect crystal, ~1/sqrt(N) for a liquid, reduced by the
-Debye-Waller factor, ~0.72 at T = 0.011, while hot).
+Temperatures are in k d0^2 (k_B = 1), times in sqrt(m / k). Perfect fcc at phi = 0.742
+superheats up to T ~ 0.01 under a Langevin bath and melts at once at T >= 0.013; the liquid
+of the glass, T = 0.05, is well above that.
 
-Quench: damped MD from the hot positions and velocities (``QUENCH_DAMPING``), an
-instantaneous temperature drop.
+At phi = 0.742 the amorphous packing is far above jamming (phi_J ~ 0.64) while the crystal is
+barely compressed, and a melt that touches a crystal recrystallises while it relaxes, even
+under steepest descent, unless the crystal is a small isolated seed. ``melted_crystal``
+therefore melts everything outside a sphere at the box centre and quenches by minimisation
+from the positions (docs/physics.md, "Fig. 8"); its order is the crystal-like fraction of
+forcehet.analysis.order.bond_order, checked against a stated band.
 """
 
 from __future__ import annotations
 
+import logging
+
+import numpy as np
+
 from forcehet._validate import as_seed, integer, real_number
-from forcehet.analysis.order import fcc_order
+from forcehet.analysis.order import bond_order, fcc_order
 from forcehet.protocols.registry import protocol
 from forcehet.protocols.result import ProtocolResult, is_jammed
 from forcehet.relax import DEFAULT_FTOL
 from forcehet.relax.md import default_dt, maxwell_boltzmann, quench, run_md
+from forcehet.relax.minimizers import minimize
 from forcehet.relax.result import model_params
 from forcehet.system.lattice import cell_counts, fcc, random_packing
 from forcehet.system.model import Model, as_model
 
 #: Liquid temperature of the glass (k d0^2): about 4x the superheating limit of fcc.
 GLASS_TEMPERATURE = 0.05
-#: Melting temperature used for the partially melted crystal (k d0^2).
-MELT_TEMPERATURE = 0.011
+#: Share of the box volume the partially melted crystal keeps crystalline (a central sphere).
+CRYSTAL_FRACTION = 0.2
+#: Melting time of the partially melted crystal's liquid (sqrt(m / k)).
+MELT_TIME = 100.0
+#: Crystal-like fractions (bond_order) of a partly ordered result: well above the glass's
+#: and below a recrystallised box's (docs/physics.md, "Fig. 8").
+ORDER_BAND = (0.2, 0.6)
+#: Minimisers the partially melted crystal may be quenched with.
+QUENCH_METHODS = ("cg", "fire", "lbfgs")
 #: Friction of the Langevin bath while hot (1 / time): weak, so the dynamics stays physical.
 BATH_DAMPING = 0.1
 #: Damping of the quench from the hot state: amorphous packings relax fastest with weak
@@ -47,6 +60,19 @@ def _check(temperature, time, bath_damping, quench_damping, dt, seed, model):
     model.require_pair_only("a heat-quench protocol")
     dt = default_dt(model) if dt is None else real_number(dt, "dt", low=0.0, low_open=True)
     return temperature, time, bath_damping, quench_damping, dt, seed, model
+
+
+def _band(order_band) -> tuple:
+    """(low, high) with 0 <= low < high <= 1, as floats; ValueError names order_band."""
+    try:
+        low, high = (float(x) for x in order_band)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"order_band must be two numbers (low, high), 0 <= low < high <= 1, got {order_band!r}"
+        ) from None
+    if not (0.0 <= low < high <= 1.0):
+        raise ValueError(f"order_band must satisfy 0 <= low < high <= 1, got {order_band!r}")
+    return (low, high)
 
 
 @protocol("glass")
@@ -79,8 +105,8 @@ def glass(
     Returns:
         ProtocolResult with details hot (the Packing at the end of the heating),
         heating_time (sqrt(m / k)), heating_steps, heating_wall_time (s), hot_temperature
-        (kinetic 2 K / (3 N) at the end of the heating), order_hot and order_final (fcc_order;
-        NaN for the glass).
+        (kinetic 2 K / (3 N) at the end of the heating) and order_final (the crystal-like
+        fraction of the result, forcehet.analysis.order.bond_order, as melted_crystal's).
     """
     n = integer(n, "n", low=2)
     temperature, time, bath_damping, quench_damping, dt, seed, model = _check(
@@ -136,8 +162,7 @@ def glass(
             "heating_steps": hot.steps,
             "heating_wall_time": hot.wall_time,
             "hot_temperature": hot.kinetic_temperature,
-            "order_hot": float("nan"),
-            "order_final": float("nan"),
+            "order_final": bond_order(relaxed.packing)["crystalline_fraction"],
         },
     )
 
@@ -147,92 +172,126 @@ def melted_crystal(
     cells,
     phi: float = 0.742,
     *,
-    temperature: float = MELT_TEMPERATURE,
-    time: float = 400.0,
+    crystal_fraction: float = CRYSTAL_FRACTION,
+    temperature: float = GLASS_TEMPERATURE,
+    time: float = MELT_TIME,
     seed=0,
-    target_order: float | None = 0.2,
-    check_every: float = 2.0,
+    order_band: tuple = ORDER_BAND,
+    method: str = "cg",
     bath_damping: float = BATH_DAMPING,
-    quench_damping: float = QUENCH_DAMPING,
     dt: float | None = None,
     ftol: float = DEFAULT_FTOL,
     max_steps: int = 1_000_000,
     model: Model | None = None,
     progress=None,
 ) -> ProtocolResult:
-    """fcc heated (Langevin) until partly melted, then quenched back to T = 0.
+    """An fcc crystal melted outside a sphere at the box centre, then quenched to T = 0.
 
-    Melting a periodic crystal starts by nucleation, at a random time: heating runs in
-    chunks of `check_every` and stops as soon as fcc_order <= target_order (a partly
-    melted state: ~0.72 is the hot crystal, ~0 the liquid) or when `time` is used up.
-    With target_order None it heats for exactly `time`. The quench may recrystallise
-    part of the melt: order_final says how much crystal the result holds (measured with
-    target_order = 0.2: 0.23 for 6^3 cells, 0.94 for 8^3 cells, seed 1; at 0.15 and below
-    the melt came out amorphous like the glass, at 0.3 it recrystallised to 0.99).
+    The region outside the sphere (the share 1 - `crystal_fraction` of the box) is melted:
+    its particles are taken from a liquid made by heating the whole crystal (Langevin at
+    `temperature` for `time`, from the lattice), the N - m liquid particles farthest from the
+    centre, while the m lattice sites inside the sphere are held at T = 0 on their sites.
+    The composite is then minimised (`method`, CG by default) from those positions, the
+    velocities dropped: the fastest quench. A crystal seed left in a melt at phi = 0.742
+    grows while the packing relaxes, and past a seed size, or as a slab spanning the box, it
+    takes the whole box (docs/physics.md, "Fig. 8"): the sphere keeps the seed isolated in
+    its periodic images, and order_final, the crystal-like
+    fraction of the result (forcehet.analysis.order.bond_order), says how much crystal the
+    packing holds. order_in_band is 1 when it lies in `order_band` (partly ordered), else 0,
+    and order_note says which way it missed: the result never passes for partly melted
+    silently.
 
     Args:
         cells: fcc cells (int or 3 ints); N = 4 n_x n_y n_z.
-        phi: packing fraction.
-        temperature: T > 0 of the bath (k d0^2), near the fcc superheating limit (~0.01).
-        time: longest heating time (sqrt(m / k)).
-        seed: seeds the initial velocities and the bath noise.
-        target_order: stop heating at fcc_order <= target_order, in (0, 1), or None.
-        check_every: time between order checks (each chunk is one core call).
-        the rest: as in ``glass``.
+        phi: packing fraction in (0, 1).
+        crystal_fraction: share of the box volume kept crystalline, in (0, 1): a sphere of
+            that volume at the box centre, whose diameter must fit the shortest box side
+            (at most pi / 6 = 0.5236 of a cubic box).
+        temperature: T > 0 of the melt (k d0^2); the default 0.05 is the glass's liquid.
+        time: melting time (sqrt(m / k)), long enough that the liquid forgets the lattice.
+        seed: seeds the velocities and the bath noise of the melt.
+        order_band: (low, high), 0 <= low < high <= 1: the crystal-like fractions of a
+            partly ordered result.
+        method: the minimiser of the quench (forcehet.relax.minimize: "cg", "fire",
+            "lbfgs").
+        bath_damping, dt, ftol, max_steps, model: as in ``glass``.
+
+    Returns:
+        ProtocolResult with details hot (the composite before the quench), kept_fraction
+        (m / N, the particles held on lattice sites), heating_time (sqrt(m / k)),
+        heating_steps, heating_wall_time (s), hot_temperature (kinetic, of the liquid at the
+        end of the melt), order_final (crystal-like fraction of the result, over its
+        non-rattlers), fcc_order_final (its Bragg amplitude), order_band, order_in_band
+        (1 or 0) and order_note ("" when in the band). No order is reported for the hot
+        composite: its instantaneous contacts leave most particles rattlers, so the
+        crystal-like fraction of a hot state means nothing.
     """
-    temperature, time, bath_damping, quench_damping, dt, seed, model = _check(
-        temperature, time, bath_damping, quench_damping, dt, seed, model
+    temperature, time, bath_damping, _, dt, seed, model = _check(
+        temperature, time, bath_damping, QUENCH_DAMPING, dt, seed, model
     )
-    if target_order is not None:
-        target_order = real_number(
-            target_order, "target_order", low=0.0, high=1.0, low_open=True, high_open=True
-        )
-    check_every = real_number(check_every, "check_every", low=0.0, low_open=True)
+    crystal_fraction = real_number(
+        crystal_fraction, "crystal_fraction", low=0.0, high=1.0, low_open=True, high_open=True
+    )
+    band = _band(order_band)
+    if method not in QUENCH_METHODS:
+        raise ValueError(f"method must be one of {list(QUENCH_METHODS)}, got {method!r}")
     crystal = fcc(cells, phi)
-    total = round(time / dt)
-    chunk = total if target_order is None else max(1, round(check_every / dt))
-    p, v = crystal, maxwell_boltzmann(crystal.n, temperature, seed)
-    done, wall, order, temp, c = 0, 0.0, 1.0, 0.0, 0
-    while done < total:
-        steps = min(chunk, total - done)
-        run = run_md(
-            p,
-            steps,
-            dt=dt,
-            damping=bath_damping,
-            temperature=temperature,
-            seed=seed + 1 + c,
-            velocities=v,
-            model=model.replace(skin=HOT_SKIN),
-            progress=progress,
+    box = np.asarray(crystal.box, dtype=float)
+    radius = (3.0 * crystal_fraction * float(np.prod(box)) / (4.0 * np.pi)) ** (1.0 / 3.0)
+    if 2.0 * radius >= float(box.min()):
+        top = np.pi / 6.0 * float(box.min()) ** 3 / float(np.prod(box))
+        raise ValueError(
+            f"crystal_fraction must be in (0, {top:.4f}) for this box (the sphere must fit "
+            f"the shortest side), got {crystal_fraction}"
         )
-        p, v, c = run.packing, run.velocities, c + 1
-        done += run.steps
-        wall += run.wall_time
-        temp = run.kinetic_temperature
-        order = fcc_order(p, cells)
-        if run.stopped_by == "interrupted" or (target_order is not None and order <= target_order):
-            break
-    relaxed = quench(
-        p,
-        ftol=ftol,
-        max_steps=max_steps,
-        model=model,
-        damping=quench_damping,
+    centre = 0.5 * box
+    site = np.linalg.norm(crystal.positions - centre, axis=1)
+    keep = site < radius
+    m = int(np.count_nonzero(keep))
+    if m == 0 or m == crystal.n:
+        raise ValueError(
+            f"crystal_fraction {crystal_fraction} keeps {m} of {crystal.n} lattice sites: "
+            "choose a value that keeps some and melts some"
+        )
+    hot = run_md(
+        crystal,
+        round(time / dt),
         dt=dt,
-        velocities=v,
+        damping=bath_damping,
+        temperature=temperature,
+        seed=seed + 1,
+        velocities=maxwell_boltzmann(crystal.n, temperature, seed),
+        model=model.replace(skin=HOT_SKIN),
         progress=progress,
     )
+    liquid = np.mod(hot.packing.positions, box)
+    # the melt fills the region outside the sphere: the liquid's particles farthest out
+    far = np.argsort(-np.linalg.norm(liquid - centre, axis=1), kind="stable")[: crystal.n - m]
+    positions = crystal.positions.copy()
+    positions[~keep] = liquid[far]
+    start = crystal.with_positions(positions)
+    relaxed = minimize(
+        start, method, ftol=ftol, max_steps=max_steps, model=model, progress=progress
+    )
+    order_final = bond_order(relaxed.packing)["crystalline_fraction"]
+    in_band = band[0] <= order_final <= band[1]
+    note = ""
+    if not in_band:
+        side = "above" if order_final > band[1] else "below"
+        note = f"order_final {order_final:.3f} is {side} the band [{band[0]}, {band[1]}]: " + (
+            "the crystal took the box" if side == "above" else "the crystal melted away"
+        )
+        logging.getLogger(__name__).warning("melted_crystal(seed=%s): %s", seed, note)
     params = dict(
         cells=cell_counts(cells),
         phi=phi,
+        crystal_fraction=crystal_fraction,
         temperature=temperature,
         time=time,
         seed=seed,
-        target_order=target_order,
-        check_every=check_every,
+        order_band=band,
+        method=method,
         bath_damping=bath_damping,
-        quench_damping=quench_damping,
         dt=dt,
         ftol=ftol,
         max_steps=max_steps,
@@ -247,12 +306,16 @@ def melted_crystal(
         jammed=is_jammed(relaxed, model),
         initial=crystal,
         details={
-            "hot": p,
-            "heating_time": done * dt,
-            "heating_steps": done,
-            "heating_wall_time": wall,
-            "hot_temperature": temp,
-            "order_hot": order,
-            "order_final": fcc_order(relaxed.packing, cells),
+            "hot": start,
+            "kept_fraction": m / crystal.n,
+            "heating_time": hot.steps * dt,
+            "heating_steps": hot.steps,
+            "heating_wall_time": hot.wall_time,
+            "hot_temperature": hot.kinetic_temperature,
+            "order_final": order_final,
+            "fcc_order_final": fcc_order(relaxed.packing, cells),
+            "order_band": band,
+            "order_in_band": int(in_band),
+            "order_note": note,
         },
     )
