@@ -102,6 +102,8 @@ def test_melted_crystal_is_seeded():
     b = melted_crystal(4, seed=2, time=20.0, crystal_fraction=0.3)
     assert np.array_equal(a.packing.positions, b.packing.positions)
     assert a.params["seed"] == 2 and a.params["order_band"] == ORDER_BAND
+    remade = fh.protocols.remake(a.params)
+    assert np.array_equal(remade.packing.positions, a.packing.positions)
 
 
 def test_bad_input():
