@@ -16,7 +16,8 @@ def test_scales_by_name():
 def test_paper_scale_uses_the_study_sizes():
     assert PAPER.n == 16384 and PAPER.seeds == 5
     assert PAPER.sediment_cells == (20, 20, 20)  # N = 32,000
-    assert PAPER.glass_n == 256000 and 4 * PAPER.melt_cells**3 == 256000
+    # Fig. 8 at N = 32,000: the size at which its claim was measured (docs/physics.md)
+    assert PAPER.glass_n == 32000 and 4 * PAPER.melt_cells**3 == 32000
 
 
 @pytest.mark.parametrize("name", SCALES)

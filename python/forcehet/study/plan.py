@@ -90,8 +90,9 @@ PAPER = Scale(
     sediment_cells=(20, 20, 20),
     sediment_labels=tuple(LABELS),
     sediment_seeds=5,
-    glass_n=256000,
-    melt_cells=40,
+    # Fig. 8 at the size its claim was measured at (docs/physics.md); the study had 256,000
+    glass_n=32000,
+    melt_cells=20,
     md_variants=True,
 )
 
