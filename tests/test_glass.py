@@ -9,11 +9,11 @@ from scipy.stats import ks_2samp
 import forcehet as fh
 from forcehet.analysis.observe import observe
 from forcehet.analysis.order import bond_order
-from forcehet.protocols.heat_quench import ORDER_BAND, fcc_order, glass, melted_crystal
 
 #: Fig. 8's claim, as tested: the two P(f) of f = F / <F> (backbone contacts) lie within this
 #: Kolmogorov-Smirnov distance, and their standard deviations within 10%.
-KS_MAX = 0.1
+from forcehet.figures.dynamics import SAME_PF_KS as KS_MAX
+from forcehet.protocols.heat_quench import ORDER_BAND, fcc_order, glass, melted_crystal
 
 
 def _f(packing):

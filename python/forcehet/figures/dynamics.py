@@ -48,6 +48,10 @@ def fig7(data, out):
 
 #: g(r) beyond this distance (d0) measures the long-range order of Fig. 8 (b).
 FAR_R = 3.0
+#: Fig. 8's "same P(f)": the KS distance of the two pooled f = F / <F> below SAME_PF_KS and
+#: their standard deviations within SAME_PF_STD of each other (relative).
+SAME_PF_KS = 0.1
+SAME_PF_STD = 0.1
 #: Half width (degrees) of the windows around fcc's contact angles 60, 90 and 120 degrees.
 ANGLE_WINDOW = 5.0
 #: Collinear pairs: theta at least this (degrees), as analysis.order's collinear fraction.

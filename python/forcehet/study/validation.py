@@ -17,6 +17,7 @@ import numpy as np
 
 from forcehet.analysis.order import ordered
 from forcehet.figures.data import StudyData
+from forcehet.figures.dynamics import SAME_PF_KS, SAME_PF_STD, fig8_measures
 from forcehet.figures.forces import pooled_pf_states, record_forces
 from forcehet.figures.states import order_of, split
 from forcehet.figures.structure import weak_regime_slope
@@ -269,21 +270,28 @@ def claim_density(data):
 def claim_fig8(data):
     study = "the glass and the partially melted crystal have the same P(f), different structure"
     rule = (
-        f"holds if the KS distance between their P(f) is below {KS_SAME} and their "
-        "crystal-like fractions differ by more than 0.2"
+        f"holds if the KS distance between their P(f) is below {SAME_PF_KS} and their std of "
+        f"f agree within {SAME_PF_STD:.0%}, while the melted crystal keeps order (its final "
+        "crystal-like fraction in its protocol's band, g(r) - 1 beyond 3 d0 over 1.5x the "
+        "glass's, more P(theta) weight at fcc's angles)"
     )
-    g, m = data.records("fig8", "glass"), data.records("fig8", "melted")
-    if not g or not m:
+    m = fig8_measures(data)
+    if "ks" not in m:
         return _row("Fig. 8", study, "n/a", rule, UNMEASURABLE)
-    fg = np.concatenate([f / f.mean() for f in _forces(data, "fig8", "glass")])
-    fm = np.concatenate([f / f.mean() for f in _forces(data, "fig8", "melted")])
-    d = _ks(fg, fm)
-    cg = np.mean([order_of(data, r)["crystalline_fraction"] for r in g])
-    cm = np.mean([order_of(data, r)["crystalline_fraction"] for r in m])
-    value = f"KS D = {d:.4f}; crystal-like fraction glass {cg:.3f}, melted {cm:.3f}"
-    return _row(
-        "Fig. 8", study, value, rule, HOLDS if d < KS_SAME and abs(cm - cg) > 0.2 else FAILS
+    g, melted = m["glass"], m["melted"]
+    same = m["ks"] < SAME_PF_KS and abs(m["std_ratio"] - 1.0) <= SAME_PF_STD
+    ordered = (
+        all(melted.get("order_in_band", [0]))
+        and melted["g_far"] > 1.5 * g["g_far"]
+        and melted["angle_weight"] > g["angle_weight"]
     )
+    value = (
+        f"KS D = {m['ks']:.4f}, std ratio {m['std_ratio']:.3f}; crystal-like fraction glass "
+        f"{g['crystalline_fraction']:.3f}, melted {melted['crystalline_fraction']:.3f}; "
+        f"g far {g['g_far']:.3f} / {melted['g_far']:.3f}; angle weight "
+        f"{g['angle_weight']:.3f} / {melted['angle_weight']:.3f}"
+    )
+    return _row("Fig. 8", study, value, rule, HOLDS if same and ordered else FAILS)
 
 
 def claim_dos(data):
