@@ -17,6 +17,11 @@ def vacancy_config(cells: int = 16, fraction: float = 0.06, seed: int = 0, phi: 
     return p.subset(keep).with_phi(phi)
 
 
+def jamming_config(n: int = 16384, seed: int = 0, phi: float = 0.64):
+    """A2 start: n uniformly random unit spheres at phi (near jamming), seeded. Unminimised."""
+    return fh.random_packing(n, phi, seed)
+
+
 TIMERS_BUILD = (
     "cmake -S . -B build/bench -G Ninja -DFORCEHET_INPLACE=ON -DFORCEHET_BENCHMARK_TIMERS=ON "
     "-Dpybind11_DIR=$(python3 -m pybind11 --cmakedir) && cmake --build build/bench"

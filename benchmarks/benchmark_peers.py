@@ -1,7 +1,9 @@
 """forcehet against LAMMPS and jax-md, side by side in one run.
 
-Same configuration (protocol (i): fcc 16^3 cells, 6% vacancies, back to phi = 0.742,
-N = 15,401, as benchmarks/benchmark_core.py), same potential V = k (d - r)^2 (k = 1, d = 1),
+Same configuration, either C6 (--config c6, the default: protocol (i), fcc 16^3 cells, 6%
+vacancies, back to phi = 0.742, N = 15,401, as benchmarks/benchmark_core.py) or A2 (--config
+a2: N uniformly random unit spheres at phi = 0.64, near jamming, --n 16384 by default; expect
+minutes per run, so use --repeats 1 there), same potential V = k (d - r)^2 (k = 1, d = 1),
 same stopping rule: max over particles of |F_i| <= force_tol (absolute, 1e-13 by default;
 LAMMPS: `min_modify norm max`, etol = 0; jax-md: the same test in its while loop).
 
@@ -24,8 +26,11 @@ forcehet and LAMMPS run interleaved, one run of each program per round, --repeat
 kept too: this machine's timings scatter by 10-40% from run to run at these durations.
 jax-md (4 s a run) follows with its own --jax-repeats runs.
 
-Run: python benchmarks/benchmark_peers.py [--quick] [--repeats N] [--skip-jax] [--skip-lammps].
-Writes benchmarks/out/peers.json.
+Every final state is rechecked with fh.forces (the largest net force is reported per run).
+pele (pele-python) is not on PyPI and is not built here; its FIRE is not part of this script.
+
+Run: python benchmarks/benchmark_peers.py [--config c6|a2] [--n N] [--quick] [--repeats N]
+[--skip-jax] [--skip-lammps]. Writes benchmarks/out/peers_<config>.json.
 """
 
 from __future__ import annotations
@@ -44,7 +49,7 @@ from pathlib import Path
 import numpy as np
 
 import forcehet as fh
-from _configs import vacancy_config
+from _configs import jamming_config, vacancy_config
 
 
 def _version(pkg):
@@ -264,17 +269,25 @@ def run_jax(p, force_tol, out, max_steps, repeats):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--quick", action="store_true", help="cells = 8 (N = 1,925)")
+    ap.add_argument("--config", choices=("c6", "a2"), default="c6")
+    ap.add_argument("--n", type=int, default=16384, help="particles of the a2 configuration")
+    ap.add_argument("--quick", action="store_true", help="c6 with cells = 8 (N = 1,925)")
     ap.add_argument("--force-tol", type=float, default=1e-13)
     ap.add_argument("--skip-jax", action="store_true")
     ap.add_argument("--skip-lammps", action="store_true")
     ap.add_argument("--jax-max-steps", type=int, default=20_000)
     ap.add_argument("--repeats", type=int, default=7, help="rounds of forcehet and LAMMPS")
     ap.add_argument("--jax-repeats", type=int, default=3, help="runs of jax-md")
-    ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "peers.json"))
+    ap.add_argument("--out", default=None)
     args = ap.parse_args()
-    p = vacancy_config(8 if args.quick else 16, 0.06, seed=0)
+    if args.out is None:
+        args.out = str(Path(__file__).parent / "out" / f"peers_{args.config}.json")
+    if args.config == "a2":
+        p = jamming_config(args.n, seed=0)
+    else:
+        p = vacancy_config(8 if args.quick else 16, 0.06, seed=0)
     out = {
+        "config": args.config,
         "n": p.n,
         "force_tol": args.force_tol,
         "repeats": args.repeats,
@@ -303,6 +316,7 @@ def main():
         def run(method=method, kw=kw):
             r = fh.minimize(p, method, force_tol=args.force_tol, **kw)
             return {
+                "rechecked_max_force": float(np.linalg.norm(fh.forces(r.packing), axis=1).max()),
                 "wall_time": r.wall_time,
                 "steps": r.steps,
                 "evaluations": r.evaluations,
