@@ -74,3 +74,11 @@ def test_run_from_scene_file_into_a_store(tmp_path):
     assert r.returncode == 0, r.stderr
     r = run("show", str(store))
     assert r.returncode == 0 and "vacancies" in r.stdout and "seed=4" in r.stdout
+
+
+def test_run_offers_registered_protocols_only():
+    from forcehet.cli import PROTOCOL_KINDS
+    from forcehet.protocols import PROTOCOLS
+
+    assert set(PROTOCOL_KINDS) <= set(PROTOCOLS)
+    assert set(PROTOCOLS) - set(PROTOCOL_KINDS) == {"jammed"}

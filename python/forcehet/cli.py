@@ -23,16 +23,6 @@ from pathlib import Path
 
 log = logging.getLogger("forcehet")
 
-PROTOCOL_KINDS = (
-    "vacancies",
-    "bidisperse",
-    "amorphous",
-    "sediment",
-    "sediment_amorphous",
-    "glass",
-    "melted_crystal",
-)
-
 
 class UsageError(ValueError):
     """A command-line problem reported as one line with exit status 2."""
@@ -81,6 +71,9 @@ _RUN_REQUIRED = {
     "glass": ("n",),
     "melted_crystal": ("cells",),
 }
+#: The registered protocols (forcehet.protocols.PROTOCOLS) that `run` offers: all but
+#: `jammed`, whose targets have no command-line options yet.
+PROTOCOL_KINDS = tuple(_RUN_REQUIRED)
 
 
 def _writable_dir(path: str) -> Path:

@@ -276,9 +276,10 @@ def sediment(
 
 @protocol("sediment_amorphous")
 def sediment_amorphous(
-    n: int = 32_000,
+    n: int | None = None,
     *,
-    width: float = 20 * np.sqrt(2.0),
+    cells=None,
+    width: float | None = None,
     phi_initial: float = 0.3,
     gravity: float = DEFAULT_GRAVITY,
     seed=0,
@@ -294,14 +295,19 @@ def sediment_amorphous(
     """GA: random positions in a dilute column deposited under gravity on the base.
 
     Args:
-        n: particles (d = 1).
-        width: lateral box side L_x = L_y (d0); the default is that of (20, 20, 20) fcc cells.
+        n: particles (d = 1); default that of the fcc column of `cells`.
+        cells: the fcc cells (n_x, n_y, n_z) of a protocol (iii) column to match: n and the
+            width default to its 4 n_x n_y n_z spheres and its lateral side n_x sqrt(2) d0
+            (default (20, 20, 20): 32,000 spheres).
+        width: lateral box side L_x = L_y (d0).
         phi_initial: packing fraction of the initial column in (0, 0.5]; its overlaps are
             removed by FIRE (no gravity) before the deposition.
         the rest: as in ``sediment`` (seed draws the initial positions).
     """
-    n = integer(n, "n", low=1)
-    width = real_number(width, "width", low=0.0, low_open=True)
+    nx, ny, nz = cell_counts((20, 20, 20) if cells is None else cells)
+    n = integer(4 * nx * ny * nz if n is None else n, "n", low=1)
+    width = real_number(nx * np.sqrt(2.0) if width is None else width, "width", low=0.0,
+                        low_open=True)  # fmt: skip
     phi_initial = real_number(phi_initial, "phi_initial", low=0.0, high=0.5, low_open=True)
     gravity, damping, ftol, max_steps, window, bin_width, seed, scene = _common(
         gravity, damping, ftol, max_steps, window, bin_width, seed, model

@@ -8,8 +8,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numpy as np
-
 from forcehet.protocols.labels import LABELS
 
 SCALES = ("tiny", "quick", "paper")
@@ -153,12 +151,7 @@ def jobs(s: Scale) -> list:
             Job(
                 f"iii/GA/seed{seed}",
                 "sediment_amorphous",
-                # the same lateral box as the crystal of protocol (iii), as many spheres
-                {
-                    "n": 4 * int(np.prod(s.sediment_cells)),
-                    "width": s.sediment_cells[0] * np.sqrt(2.0),
-                    "seed": seed,
-                },
+                {"cells": s.sediment_cells, "seed": seed},
             )
         )
     out.append(Job("fig8/glass/seed0", "glass", {"n": s.glass_n, "seed": 0}))
