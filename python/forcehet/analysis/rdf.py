@@ -26,9 +26,10 @@ def radial_distribution(
 
     Args:
         packing: a packing periodic along x, y and z; r in units of d0.
-        r_max: largest r, below half the shortest box length L_min / 2 (at r = L_min / 2 a
-            pair has two nearest images); default min(5, the largest multiple of the bin
-            width below L_min / 2).
+        r_max: largest r, at most half the shortest box length L_min / 2 (the bins are
+            half-open, so a pair at exactly L_min / 2, which has two nearest images, is never
+            counted); default min(5, the largest multiple of the bin width below L_min / 2,
+            which tools that need r_max < L / 2, such as freud, accept too).
         nbins: bins on [0, r_max); default r_max / 0.01.
         keep: (N,) bool mask of the particles to include (e.g. ~rattlers); default all.
 
@@ -44,7 +45,7 @@ def radial_distribution(
         if r_max <= 0.0:
             r_max = 0.5 * half
     else:
-        r_max = real_number(r_max, "r_max", low=0.0, high=half, low_open=True, high_open=True)
+        r_max = real_number(r_max, "r_max", low=0.0, high=half, low_open=True)
     nbins = max(1, round(r_max / RDF_WIDTH)) if nbins is None else integer(nbins, "nbins", low=1)
     if keep is None:
         keep = np.ones(packing.n, dtype=bool)
