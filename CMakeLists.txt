@@ -43,6 +43,10 @@ add_library(forcehet_core STATIC ${FORCEHET_CORE_SOURCES})
 target_include_directories(forcehet_core PUBLIC ${PROJECT_SOURCE_DIR}/cpp/include)
 target_link_libraries(forcehet_core PUBLIC Eigen3::Eigen Spectra::Spectra)
 target_compile_options(forcehet_core PRIVATE ${FORCEHET_WARNINGS})
+# Threads inside one call: a small pool of std::threads (cpp/src/threads.cpp; OpenMP's teams
+# wait for every thread at each loop's end, which a busy machine makes slow).
+find_package(Threads REQUIRED)
+target_link_libraries(forcehet_core PUBLIC Threads::Threads)
 # errno is never read here, and a negative argument never reaches sqrt; without this flag GCC
 # guards every sqrt of the pair loops with a compare and a branch to libm (results unchanged).
 target_compile_options(forcehet_core PUBLIC -fno-math-errno)

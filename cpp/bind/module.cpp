@@ -13,6 +13,7 @@ void bind_contacts(py::module_& m);
 void bind_observables(py::module_& m);
 void bind_modes(py::module_& m);
 void bind_dynamics(py::module_& m);
+void bind_threads(py::module_& m);
 }  // namespace forcehet::bind
 
 PYBIND11_MODULE(_core, m) {
@@ -38,4 +39,5 @@ PYBIND11_MODULE(_core, m) {
   forcehet::bind::bind_observables(m);
   forcehet::bind::bind_modes(m);
   forcehet::bind::bind_dynamics(m);
+  forcehet::bind::bind_threads(m);
 }

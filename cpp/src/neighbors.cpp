@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <map>
+
+#include "forcehet/threads.hpp"
 
 namespace forcehet {
 namespace {
@@ -58,6 +61,7 @@ void NeighborList::build(ConstPositionsRef x, ConstVectorRef radii, const Box& b
   require(radii.size() == n, "radii must have one entry per particle");
   reference_ = x;
   pairs_.clear();
+  t_ready_ = false;
   ++builds_;
   if (n == 0) return;
 
@@ -80,12 +84,16 @@ void NeighborList::build(ConstPositionsRef x, ConstVectorRef radii, const Box& b
     if (box.periodic[a]) {
       lo[a] = 0.0;
       span = box.length[a];
-      for (int p = 0; p < n; ++p) {
-        const double w = std::floor(x(p, a) / span);
-        require(std::abs(w) < 1e9, "positions: a particle lies more than 1e9 box lengths away");
-        wraps_(p, a) = static_cast<int>(w);
-        wrapped_(p, a) = x(p, a) - span * w;
-      }
+      std::atomic<bool> far{false};
+      for_blocks(n, threads_for(n), [&](long, long begin, long end) {
+        for (long p = begin; p < end; ++p) {
+          const double w = std::floor(x(p, a) / span);
+          if (!(std::abs(w) < 1e9)) far.store(true, std::memory_order_relaxed);
+          wraps_(p, a) = static_cast<int>(std::max(-1e9, std::min(w, 1e9)));
+          wrapped_(p, a) = x(p, a) - span * w;
+        }
+      });
+      require(!far.load(), "positions: a particle lies more than 1e9 box lengths away");
     } else {
       lo[a] = x.col(a).minCoeff();
       span = std::max(x.col(a).maxCoeff() - lo[a], reach);
@@ -147,14 +155,16 @@ void NeighborList::build(ConstPositionsRef x, ConstVectorRef radii, const Box& b
   // The members' wrapped positions and radii copied in cell order (x, y, z, r per member), so
   // that the scans below read memory front to back: half the build's time went to gathers.
   member_data_.resize(4 * static_cast<std::size_t>(n));
-  for (int s = 0; s < n; ++s) {
-    const int p = cell_members_[s];
-    double* md = member_data_.data() + 4 * s;
-    md[0] = wrapped_(p, 0);
-    md[1] = wrapped_(p, 1);
-    md[2] = wrapped_(p, 2);
-    md[3] = radii[p];
-  }
+  for_blocks(n, threads_for(n), [&](long, long begin, long end) {
+    for (long s = begin; s < end; ++s) {
+      const int p = cell_members_[s];
+      double* md = member_data_.data() + 4 * s;
+      md[0] = wrapped_(p, 0);
+      md[1] = wrapped_(p, 1);
+      md[2] = wrapped_(p, 2);
+      md[3] = radii[p];
+    }
+  });
 
   // Boxes of at least three cells along every periodic axis (one cell = one reach): each
   // pair of cells is visited once through a half stencil, one image each. Smaller boxes, where
@@ -178,78 +188,88 @@ void NeighborList::scan_per_particle(const std::array<int, 3>& nc, const std::ar
   const int* wr = wraps_.data();
   const double* rad = radii.data();
   const double L[3] = {box.length[0], box.length[1], box.length[2]};
-  for (int i = 0; i < n; ++i) {
-    const int ci = cell_of_[i];
-    const int cc[3] = {ci / (nc[1] * nc[2]), (ci / nc[2]) % nc[1], ci % nc[2]};
-    const double xi0 = xw[3 * i], xi1 = xw[3 * i + 1], xi2 = xw[3 * i + 2];
-    const double ri = rad[i] + skin_;
-    for (int o0 = -m[0]; o0 <= m[0]; ++o0) {
-      std::array<int, 3> cell{}, q{};
-      int t = cc[0] + o0;
-      if (box.periodic[0]) {
-        q[0] = floor_div(t, nc[0]);
-        t -= q[0] * nc[0];
-      } else if (t < 0 || t >= nc[0]) {
-        continue;
-      }
-      cell[0] = t;
-      for (int o1 = -m[1]; o1 <= m[1]; ++o1) {
-        int u = cc[1] + o1;
-        if (box.periodic[1]) {
-          q[1] = floor_div(u, nc[1]);
-          u -= q[1] * nc[1];
-        } else if (u < 0 || u >= nc[1]) {
+  // Blocks of particles in parallel, each into its own list; the lists joined in block order
+  // are the pairs in particle order, whatever the thread count.
+  std::vector<std::vector<Pair>> found(static_cast<std::size_t>(block_count(n)));
+  for_blocks(n, threads_for(n), [&](long b, long i_begin, long i_end) {
+    std::vector<Pair>& out = found[b];
+    for (int i = static_cast<int>(i_begin); i < i_end; ++i) {
+      const int ci = cell_of_[i];
+      const int cc[3] = {ci / (nc[1] * nc[2]), (ci / nc[2]) % nc[1], ci % nc[2]};
+      const double xi0 = xw[3 * i], xi1 = xw[3 * i + 1], xi2 = xw[3 * i + 2];
+      const double ri = rad[i] + skin_;
+      for (int o0 = -m[0]; o0 <= m[0]; ++o0) {
+        std::array<int, 3> cell{}, q{};
+        int t = cc[0] + o0;
+        if (box.periodic[0]) {
+          q[0] = floor_div(t, nc[0]);
+          t -= q[0] * nc[0];
+        } else if (t < 0 || t >= nc[0]) {
           continue;
         }
-        cell[1] = u;
-        // Along the last axis the cells of one row are contiguous in cell_members_, so the
-        // offsets o2 = -m .. m are scanned as runs of adjacent cells with one image each
-        // (usually one run of 2m + 1 cells): fewer, longer scans cost fewer mispredicted
-        // loop exits, which dominated the build.
-        const int row = (cell[0] * nc[1] + cell[1]) * nc[2];
-        int run_first = -1, run_last = -1;
-        auto scan = [&](int c_first, int c_last, int q2) {
-          q[2] = q2;
-          const bool self_ok = positive_image(q);
-          const double im0 = q[0] * L[0] - xi0, im1 = q[1] * L[1] - xi1, im2 = q2 * L[2] - xi2;
-          const int* wi = wr + 3 * i;
-          const int end = cell_start_[row + c_last + 1];
-          for (int s = cell_start_[row + c_first]; s < end; ++s) {
-            const int j = cell_members_[s];
-            const double* md = member_data_.data() + 4 * s;
-            const double d0 = md[0] + im0, d1 = md[1] + im1, d2 = md[2] + im2;
-            const double cut = ri + md[3];
-            // One branch for the three tests (j >= i, a self image once, in reach).
-            const bool keep = (j > i) | ((j == i) & self_ok);
-            if (!(keep & (d0 * d0 + d1 * d1 + d2 * d2 < cut * cut))) continue;
-            // Back to the unwrapped positions the caller holds: an exact multiple of L.
-            const int* wj = wr + 3 * j;
-            pairs_.push_back(Pair{i, j,
-                                  Vec3((q[0] - wj[0] + wi[0]) * L[0], (q[1] - wj[1] + wi[1]) * L[1],
-                                       (q2 - wj[2] + wi[2]) * L[2])});
-          }
-        };
-        int run_q2 = 0;
-        for (int o2 = -m[2]; o2 <= m[2]; ++o2) {
-          int w = cc[2] + o2, q2 = 0;
-          if (box.periodic[2]) {
-            q2 = floor_div(w, nc[2]);
-            w -= q2 * nc[2];
-          } else if (w < 0 || w >= nc[2]) {
+        cell[0] = t;
+        for (int o1 = -m[1]; o1 <= m[1]; ++o1) {
+          int u = cc[1] + o1;
+          if (box.periodic[1]) {
+            q[1] = floor_div(u, nc[1]);
+            u -= q[1] * nc[1];
+          } else if (u < 0 || u >= nc[1]) {
             continue;
           }
-          if (run_first >= 0 && w == run_last + 1 && q2 == run_q2) {
-            run_last = w;
-            continue;
+          cell[1] = u;
+          // Along the last axis the cells of one row are contiguous in cell_members_, so the
+          // offsets o2 = -m .. m are scanned as runs of adjacent cells with one image each
+          // (usually one run of 2m + 1 cells): fewer, longer scans cost fewer mispredicted
+          // loop exits, which dominated the build.
+          const int row = (cell[0] * nc[1] + cell[1]) * nc[2];
+          int run_first = -1, run_last = -1;
+          auto scan = [&](int c_first, int c_last, int q2) {
+            q[2] = q2;
+            const bool self_ok = positive_image(q);
+            const double im0 = q[0] * L[0] - xi0, im1 = q[1] * L[1] - xi1, im2 = q2 * L[2] - xi2;
+            const int* wi = wr + 3 * i;
+            const int end = cell_start_[row + c_last + 1];
+            for (int s = cell_start_[row + c_first]; s < end; ++s) {
+              const int j = cell_members_[s];
+              const double* md = member_data_.data() + 4 * s;
+              const double d0 = md[0] + im0, d1 = md[1] + im1, d2 = md[2] + im2;
+              const double cut = ri + md[3];
+              // One branch for the three tests (j >= i, a self image once, in reach).
+              const bool keep = (j > i) | ((j == i) & self_ok);
+              if (!(keep & (d0 * d0 + d1 * d1 + d2 * d2 < cut * cut))) continue;
+              // Back to the unwrapped positions the caller holds: an exact multiple of L.
+              const int* wj = wr + 3 * j;
+              out.push_back(Pair{i, j,
+                                 Vec3((q[0] - wj[0] + wi[0]) * L[0], (q[1] - wj[1] + wi[1]) * L[1],
+                                      (q2 - wj[2] + wi[2]) * L[2])});
+            }
+          };
+          int run_q2 = 0;
+          for (int o2 = -m[2]; o2 <= m[2]; ++o2) {
+            int w = cc[2] + o2, q2 = 0;
+            if (box.periodic[2]) {
+              q2 = floor_div(w, nc[2]);
+              w -= q2 * nc[2];
+            } else if (w < 0 || w >= nc[2]) {
+              continue;
+            }
+            if (run_first >= 0 && w == run_last + 1 && q2 == run_q2) {
+              run_last = w;
+              continue;
+            }
+            if (run_first >= 0) scan(run_first, run_last, run_q2);
+            run_first = run_last = w;
+            run_q2 = q2;
           }
           if (run_first >= 0) scan(run_first, run_last, run_q2);
-          run_first = run_last = w;
-          run_q2 = q2;
         }
-        if (run_first >= 0) scan(run_first, run_last, run_q2);
       }
     }
-  }
+  });
+  std::size_t total = 0;
+  for (const auto& part : found) total += part.size();
+  pairs_.reserve(total);
+  for (const auto& part : found) pairs_.insert(pairs_.end(), part.begin(), part.end());
 }
 
 void NeighborList::scan_cell_pairs(const std::array<int, 3>& nc, const Box& box,
@@ -263,62 +283,70 @@ void NeighborList::scan_cell_pairs(const std::array<int, 3>& nc, const Box& box,
     for (int o1 = -1; o1 <= 1; ++o1)
       for (int o2 = -1; o2 <= 1; ++o2)
         if (positive_image({o0, o1, o2})) offsets.push_back({o0, o1, o2});
-  // Pairs come out cell by cell; a counting sort by first particle follows.
-  std::vector<Pair> found;
-  found.reserve(pairs_.capacity());
-  for (int c0 = 0; c0 < nc[0]; ++c0)
-    for (int c1 = 0; c1 < nc[1]; ++c1)
-      for (int c2 = 0; c2 < nc[2]; ++c2) {
-        const int c = (c0 * nc[1] + c1) * nc[2] + c2;
-        const int a_begin = cell_start_[c], a_end = cell_start_[c + 1];
-        if (a_begin == a_end) continue;
-        for (const auto& o : offsets) {
-          const int t[3] = {c0 + o[0], c1 + o[1], c2 + o[2]};
-          int cell[3], q[3];
-          bool inside = true;
-          for (int a = 0; a < 3; ++a) {
-            q[a] = 0;
-            cell[a] = t[a];
-            if (t[a] < 0 || t[a] >= nc[a]) {
-              if (!box.periodic[a]) inside = false;
-              q[a] = t[a] < 0 ? -1 : 1;
-              cell[a] = t[a] - q[a] * nc[a];
-            }
+  // Pairs come out cell by cell, in chunks of kBlock cells in parallel, each chunk into its
+  // own list (joined in chunk order: the same list on any number of threads); a counting sort
+  // by first particle follows.
+  const long ncell = static_cast<long>(nc[0]) * nc[1] * nc[2];
+  std::vector<std::vector<Pair>> chunks(static_cast<std::size_t>(block_count(ncell)));
+  for_blocks(ncell, threads_for(n), [&](long chunk, long c_begin, long c_end) {
+    std::vector<Pair>& found = chunks[chunk];
+    for (int c = static_cast<int>(c_begin); c < c_end; ++c) {
+      const int c0 = c / (nc[1] * nc[2]), c1 = (c / nc[2]) % nc[1], c2 = c % nc[2];
+      const int a_begin = cell_start_[c], a_end = cell_start_[c + 1];
+      if (a_begin == a_end) continue;
+      for (const auto& o : offsets) {
+        const int t[3] = {c0 + o[0], c1 + o[1], c2 + o[2]};
+        int cell[3], q[3];
+        bool inside = true;
+        for (int a = 0; a < 3; ++a) {
+          q[a] = 0;
+          cell[a] = t[a];
+          if (t[a] < 0 || t[a] >= nc[a]) {
+            if (!box.periodic[a]) inside = false;
+            q[a] = t[a] < 0 ? -1 : 1;
+            cell[a] = t[a] - q[a] * nc[a];
           }
-          if (!inside) continue;
-          const int cb = (cell[0] * nc[1] + cell[1]) * nc[2] + cell[2];
-          const double im[3] = {q[0] * L[0], q[1] * L[1], q[2] * L[2]};
-          const bool same = cb == c;  // the offset (0, 0, 0): each pair of members once
-          for (int sa = a_begin; sa < a_end; ++sa) {
-            const double* ma = member_data_.data() + 4 * sa;
-            const double ax = ma[0] - im[0], ay = ma[1] - im[1], az = ma[2] - im[2];
-            const double ra = ma[3] + skin_;
-            const int pa = cell_members_[sa];
-            for (int sb = same ? sa + 1 : cell_start_[cb]; sb < cell_start_[cb + 1]; ++sb) {
-              const double* mb = member_data_.data() + 4 * sb;
-              const double d0 = mb[0] - ax, d1 = mb[1] - ay, d2 = mb[2] - az;
-              const double cut = ra + mb[3];
-              if (d0 * d0 + d1 * d1 + d2 * d2 >= cut * cut) continue;
-              const int pb = cell_members_[sb];
-              // r_ab = x_b - x_a + (q - w_b + w_a) L in the caller's unwrapped positions.
-              const int* wa = wr + 3 * pa;
-              const int* wb = wr + 3 * pb;
-              const Vec3 shift((q[0] - wb[0] + wa[0]) * L[0], (q[1] - wb[1] + wa[1]) * L[1],
-                               (q[2] - wb[2] + wa[2]) * L[2]);
-              if (pa < pb)
-                found.push_back(Pair{pa, pb, shift});
-              else
-                found.push_back(Pair{pb, pa, -shift});
-            }
+        }
+        if (!inside) continue;
+        const int cb = (cell[0] * nc[1] + cell[1]) * nc[2] + cell[2];
+        const double im[3] = {q[0] * L[0], q[1] * L[1], q[2] * L[2]};
+        const bool same = cb == c;  // the offset (0, 0, 0): each pair of members once
+        for (int sa = a_begin; sa < a_end; ++sa) {
+          const double* ma = member_data_.data() + 4 * sa;
+          const double ax = ma[0] - im[0], ay = ma[1] - im[1], az = ma[2] - im[2];
+          const double ra = ma[3] + skin_;
+          const int pa = cell_members_[sa];
+          for (int sb = same ? sa + 1 : cell_start_[cb]; sb < cell_start_[cb + 1]; ++sb) {
+            const double* mb = member_data_.data() + 4 * sb;
+            const double d0 = mb[0] - ax, d1 = mb[1] - ay, d2 = mb[2] - az;
+            const double cut = ra + mb[3];
+            if (d0 * d0 + d1 * d1 + d2 * d2 >= cut * cut) continue;
+            const int pb = cell_members_[sb];
+            // r_ab = x_b - x_a + (q - w_b + w_a) L in the caller's unwrapped positions.
+            const int* wa = wr + 3 * pa;
+            const int* wb = wr + 3 * pb;
+            const Vec3 shift((q[0] - wb[0] + wa[0]) * L[0], (q[1] - wb[1] + wa[1]) * L[1],
+                             (q[2] - wb[2] + wa[2]) * L[2]);
+            if (pa < pb)
+              found.push_back(Pair{pa, pb, shift});
+            else
+              found.push_back(Pair{pb, pa, -shift});
           }
         }
       }
+    }
+  });
   // Stable counting sort by first particle: rows in index order, as the CSR form expects.
   std::vector<int> start(n + 1, 0);
-  for (const Pair& p : found) ++start[p.i + 1];
+  std::size_t total = 0;
+  for (const auto& found : chunks) {
+    total += found.size();
+    for (const Pair& p : found) ++start[p.i + 1];
+  }
   for (int i = 0; i < n; ++i) start[i + 1] += start[i];
-  pairs_.resize(found.size());
-  for (const Pair& p : found) pairs_[start[p.i]++] = p;
+  pairs_.resize(total);
+  for (const auto& found : chunks)
+    for (const Pair& p : found) pairs_[start[p.i]++] = p;
 }
 
 void NeighborList::group_by_first(int n) {
@@ -366,6 +394,24 @@ void NeighborList::group_by_first(int n) {
     partner_[shifted] = p.j;
     image_[shifted++] = last;
   }
+}
+
+void NeighborList::prepare_partner_index() const {
+  if (t_ready_) return;
+  const int n = static_cast<int>(unshifted_end_.size());
+  t_first_.assign(n + 1, 0);
+  for (const int j : partner_) ++t_first_[j + 1];
+  for (int j = 0; j < n; ++j) t_first_[j + 1] += t_first_[j];
+  t_entry_.resize(partner_.size());
+  t_row_.resize(partner_.size());
+  std::vector<int> fill(t_first_.begin(), t_first_.end() - 1);
+  for (int i = 0; i < n; ++i)
+    for (int k = first_[i]; k < first_[i + 1]; ++k) {
+      const int t = fill[partner_[k]]++;
+      t_entry_[t] = k;
+      t_row_[t] = i;
+    }
+  t_ready_ = true;
 }
 
 std::vector<Pair> brute_force_pairs(ConstPositionsRef x, ConstVectorRef radii, const Box& box,

@@ -50,6 +50,7 @@ from forcehet.system import (
     stress,
 )
 from forcehet.system.model import DEFAULT_SKIN, HARMONIC, POTENTIALS, Model
+from forcehet.system.threads import get_num_threads, set_num_threads
 from forcehet.vibrations import Modes, hessian, modes
 
 __all__ = [
@@ -81,6 +82,7 @@ __all__ = [
     "evaluate",
     "fcc",
     "forces",
+    "get_num_threads",
     "glass",
     "hessian",
     "interop",
@@ -96,6 +98,7 @@ __all__ = [
     "run_md",
     "sediment",
     "sediment_amorphous",
+    "set_num_threads",
     "store",
     "stress",
     "system",

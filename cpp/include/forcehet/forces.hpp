@@ -5,12 +5,16 @@
 // compile time; with the default NoExternal a periodic scene pays nothing for them.
 #pragma once
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include "forcehet/box.hpp"
 #include "forcehet/neighbors.hpp"
 #include "forcehet/potentials.hpp"
+#include "forcehet/threads.hpp"
 #include "forcehet/types.hpp"
 
 namespace forcehet {
@@ -93,49 +97,86 @@ enum class Sums {
   all,     ///< + the pair virial
 };
 
-/// The same sums over a NeighborList in its grouped (CSR) form: the hot loop of every
-/// engine. Forces on i accumulate in registers over i's partners; partners without an image
-/// shift come first in each row and skip the shift altogether (most pairs in a box much
-/// larger than the cut-off); the others take theirs from a small table. S says which sums
-/// beside the forces are taken.
-///
-/// With `reference` non-null, the loop also checks that no particle moved more than
-/// `max_move` from `reference` (N x 3), the positions the list was built from; if one did,
-/// it stops at once and returns with `stale` set, and the result must not be used.
-template <Sums S = Sums::all, class Pot>
-Evaluation pair_forces(const Pot& pot_in, const NeighborList& list, const double* x,
-                       const double* radii, double* __restrict f, int n,
-                       const double* reference = nullptr, double max_move = 0.0) {
-  // A local copy: through the reference, every store to f might alias the potential's
-  // parameters, and the compiler would reload them for each pair.
-  const Pot pot = pot_in;
-  constexpr bool totals = S != Sums::forces;
-  Evaluation ev;
-  ev.totals = totals;
-  std::fill(f, f + 3 * static_cast<long>(n), 0.0);
-  const int* first = list.first().data();
-  const int* unshifted_end = list.unshifted_end().data();
-  const int* partner = list.partner().data();
-  const std::uint16_t* image = list.image().data();
-  const Vec3* shifts = list.shifts().data();
-  const double max_move2 = max_move * max_move;
+namespace detail {
+
+/// One block's running sums of the grouped loop (summed over its rows in row order).
+struct PairSums {
   double e = 0.0, fsum = 0.0;
   double v00 = 0, v01 = 0, v02 = 0, v11 = 0, v12 = 0, v22 = 0;
   long count = 0;
-  for (int i = 0; i < n; ++i) {
+  void add(const PairSums& o) {
+    e += o.e;
+    fsum += o.fsum;
+    v00 += o.v00;
+    v01 += o.v01;
+    v02 += o.v02;
+    v11 += o.v11;
+    v12 += o.v12;
+    v22 += o.v22;
+    count += o.count;
+  }
+};
+
+/// The rows of the grouped loop. row<Scatter>(i, ...) evaluates the pairs of row i.
+/// Scatter: the force on each partner j is added to f[j] at once and the row's own sum to
+/// f[i] (the single-threaded loop). Otherwise each pair's F / r goes to q[k] and the row's own
+/// sum is written to f[i]; gather() then adds the partners' contributions, row by row, in the
+/// order the scattering loop adds them, so both give the same bits.
+template <Sums S, class Pot>
+struct PairRows {
+  static constexpr bool totals = S != Sums::forces;
+  Pot pot;
+  const int* first;
+  const int* unshifted_end;
+  const int* partner;
+  const std::uint16_t* image;
+  const Vec3* shifts;
+  const double* x;
+  const double* radii;
+  double* __restrict f;
+  const double* reference;
+  double max_move2;
+
+  PairRows(const Pot& pot_in, const NeighborList& list, const double* x_in, const double* radii_in,
+           double* f_in, const double* reference_in, double max_move)
+      : pot(pot_in),
+        first(list.first().data()),
+        unshifted_end(list.unshifted_end().data()),
+        partner(list.partner().data()),
+        image(list.image().data()),
+        shifts(list.shifts().data()),
+        x(x_in),
+        radii(radii_in),
+        f(f_in),
+        reference(reference_in),
+        max_move2(max_move * max_move) {}
+
+  /// False (and nothing summed) when particle i moved more than max_move from reference.
+  template <bool Scatter>
+  bool row(int i, double* __restrict q_out, PairSums& acc) const {
+    // Locals shadowing the members: through the pointers, every store to f might alias the
+    // members (and the sums and the potential's parameters), and the compiler would reload
+    // them for each pair.
+    const int* const partner = this->partner;
+    const std::uint16_t* const image = this->image;
+    const Vec3* const shifts = this->shifts;
+    const double* const x = this->x;
+    const double* const radii = this->radii;
+    double* __restrict const f = this->f;
     const double xi = x[3 * i], yi = x[3 * i + 1], zi = x[3 * i + 2];
     if (reference) {
       const double* ri0 = reference + 3 * i;
       const double ux = xi - ri0[0], uy = yi - ri0[1], uz = zi - ri0[2];
-      if (ux * ux + uy * uy + uz * uz > max_move2) {
-        ev.stale = true;
-        return ev;
-      }
+      if (ux * ux + uy * uy + uz * uz > max_move2) return false;
     }
+    const Pot p = pot;
+    double e = acc.e, fsum = acc.fsum;
+    double v00 = acc.v00, v01 = acc.v01, v02 = acc.v02, v11 = acc.v11, v12 = acc.v12, v22 = acc.v22;
+    long count = acc.count;
     const double ri = radii[i];
     double fix = 0.0, fiy = 0.0, fiz = 0.0;
-    // One pair (i, j) with branch vector (dx, dy, dz); inlined into both loops below.
-    auto pair = [&](int j, double dx, double dy, double dz) {
+    // One pair (i, j) with branch vector (dx, dy, dz), entry k; inlined into the loops below.
+    auto pair = [&](int k, int j, double dx, double dy, double dz) {
       const double r2 = dx * dx + dy * dy + dz * dz;
       const double dij = ri + radii[j];
       // Branch-free: pairs out of contact run the same arithmetic with r clamped to d, where
@@ -144,9 +185,9 @@ Evaluation pair_forces(const Pot& pot_in, const NeighborList& list, const double
       // when every pair touches (4.4 against 5.1 ns per pair) and 1.6x faster at 84% contacts.
       const double r = std::sqrt(r2);
       const double rc = std::min(r, dij);
-      const double fm = pot.force(rc, dij);
+      const double fm = p.force(rc, dij);
       if constexpr (totals) {
-        e += pot.energy(rc, dij);
+        e += p.energy(rc, dij);
         count += r2 < dij * dij;
         fsum += fm;
       }
@@ -155,9 +196,13 @@ Evaluation pair_forces(const Pot& pot_in, const NeighborList& list, const double
       fix -= fx;
       fiy -= fy;
       fiz -= fz;
-      f[3 * j] += fx;
-      f[3 * j + 1] += fy;
-      f[3 * j + 2] += fz;
+      if constexpr (Scatter) {
+        f[3 * j] += fx;
+        f[3 * j + 1] += fy;
+        f[3 * j + 2] += fz;
+      } else {
+        q_out[k] = q;
+      }
       if constexpr (S == Sums::all) {
         v00 += fx * dx;
         v01 += fx * dy;
@@ -184,9 +229,9 @@ Evaluation pair_forces(const Pot& pot_in, const NeighborList& list, const double
       const Lanes2 dij = ri + lanes(radii[j0], radii[j1]);
       const Lanes2 r = lane_sqrt(r2);
       const Lanes2 rc = lane_min(r, dij);
-      const Lanes2 fm = pot.force(rc, dij);
+      const Lanes2 fm = p.force(rc, dij);
       if constexpr (totals) {
-        const Lanes2 el = pot.energy(rc, dij);
+        const Lanes2 el = p.energy(rc, dij);
         e += el[0];
         e += el[1];
         count += r2[0] < dij[0] * dij[0];
@@ -201,10 +246,14 @@ Evaluation pair_forces(const Pot& pot_in, const NeighborList& list, const double
       fixy -= f1;
       fiz -= fz[0];
       fiz -= fz[1];
-      store2(f + 3 * j0, load2(f + 3 * j0) + f0);
-      f[3 * j0 + 2] += fz[0];
-      store2(f + 3 * j1, load2(f + 3 * j1) + f1);
-      f[3 * j1 + 2] += fz[1];
+      if constexpr (Scatter) {
+        store2(f + 3 * j0, load2(f + 3 * j0) + f0);
+        f[3 * j0 + 2] += fz[0];
+        store2(f + 3 * j1, load2(f + 3 * j1) + f1);
+        f[3 * j1 + 2] += fz[1];
+      } else {
+        store2(q_out + k, q);
+      }
       if constexpr (S == Sums::all) {
         for (int l = 0; l < 2; ++l) {
           v00 += fx[l] * dx[l];
@@ -221,22 +270,136 @@ Evaluation pair_forces(const Pot& pot_in, const NeighborList& list, const double
 #endif
     for (; k < mid; ++k) {
       const int j = partner[k];
-      pair(j, x[3 * j] - xi, x[3 * j + 1] - yi, x[3 * j + 2] - zi);
+      pair(k, j, x[3 * j] - xi, x[3 * j + 1] - yi, x[3 * j + 2] - zi);
     }
     for (k = mid; k < first[i + 1]; ++k) {
       const int j = partner[k];
       const Vec3& s = shifts[image[k]];
-      pair(j, x[3 * j] - xi + s[0], x[3 * j + 1] - yi + s[1], x[3 * j + 2] - zi + s[2]);
+      pair(k, j, x[3 * j] - xi + s[0], x[3 * j + 1] - yi + s[1], x[3 * j + 2] - zi + s[2]);
     }
     double* fi = f + 3 * i;
-    fi[0] += fix;
-    fi[1] += fiy;
-    fi[2] += fiz;
+    if constexpr (Scatter) {
+      fi[0] += fix;
+      fi[1] += fiy;
+      fi[2] += fiz;
+    } else {
+      fi[0] = fix;
+      fi[1] = fiy;
+      fi[2] = fiz;
+    }
+    acc.e = e;
+    acc.fsum = fsum;
+    acc.v00 = v00;
+    acc.v01 = v01;
+    acc.v02 = v02;
+    acc.v11 = v11;
+    acc.v12 = v12;
+    acc.v22 = v22;
+    acc.count = count;
+    return true;
   }
-  ev.energy = e;
-  ev.contacts = count;
-  ev.force_sum = fsum;
-  ev.virial << v00, v01, v02, v01, v11, v12, v02, v12, v22;
+
+  /// After row<false> over every row: f[j] <- (sum of the forces on j from the rows that list
+  /// it, in entry order) + f[j], for j in [begin, end); q holds each entry's F / r.
+  void gather(const NeighborList& list, const double* __restrict q, long begin, long end) const {
+    const std::uint16_t* const image = this->image;
+    const Vec3* const shifts = this->shifts;
+    const double* const x = this->x;
+    double* __restrict const f = this->f;
+    const int* t_first = list.partner_first().data();
+    const int* t_entry = list.partner_entry().data();
+    const int* t_row = list.partner_row().data();
+    for (long j = begin; j < end; ++j) {
+      const double xj = x[3 * j], yj = x[3 * j + 1], zj = x[3 * j + 2];
+      double fx = 0.0, fy = 0.0, fz = 0.0;
+      for (int t = t_first[j]; t < t_first[j + 1]; ++t) {
+        const int k = t_entry[t], i = t_row[t];
+        const double qk = q[k];
+        double dx = xj - x[3 * i], dy = yj - x[3 * i + 1], dz = zj - x[3 * i + 2];
+        if (image[k]) {
+          const Vec3& s = shifts[image[k]];
+          dx += s[0];
+          dy += s[1];
+          dz += s[2];
+        }
+        fx += qk * dx;
+        fy += qk * dy;
+        fz += qk * dz;
+      }
+      double* fj = f + 3 * j;
+      fj[0] = fx + fj[0];
+      fj[1] = fy + fj[1];
+      fj[2] = fz + fj[2];
+    }
+  }
+};
+
+}  // namespace detail
+
+/// The same sums over a NeighborList in its grouped (CSR) form: the hot loop of every
+/// engine. Forces on i accumulate in registers over i's partners; partners without an image
+/// shift come first in each row and skip the shift altogether (most pairs in a box much
+/// larger than the cut-off); the others take theirs from a small table. S says which sums
+/// beside the forces are taken.
+///
+/// Threads (threads.hpp): on one thread each pair's force is added to both particles at once.
+/// On more, the rows run in parallel storing each pair's F / r, and a second parallel pass
+/// adds to each particle the forces from the rows that list it, in the same order: the forces
+/// are the same bits on any number of threads. The energy and the other sums are summed per
+/// block of kBlock rows, and the blocks' sums in block order, on one thread as on many.
+///
+/// With `reference` non-null, the loop also checks that no particle moved more than
+/// `max_move` from `reference` (N x 3), the positions the list was built from; if one did,
+/// it returns with `stale` set, and the result must not be used.
+template <Sums S = Sums::all, class Pot>
+Evaluation pair_forces(const Pot& pot, const NeighborList& list, const double* x,
+                       const double* radii, double* __restrict f, int n,
+                       const double* reference = nullptr, double max_move = 0.0) {
+  Evaluation ev;
+  ev.totals = S != Sums::forces;
+  const detail::PairRows<S, Pot> rows(pot, list, x, radii, f, reference, max_move);
+  const long nb = block_count(n);
+  std::vector<detail::PairSums> sums(static_cast<std::size_t>(nb));
+  const int threads = threads_for(n);
+  if (threads <= 1) {
+    std::fill(f, f + 3 * static_cast<long>(n), 0.0);
+    for (long b = 0; b < nb; ++b) {
+      const int end = static_cast<int>(std::min<long>(n, (b + 1) * kBlock));
+      for (int i = static_cast<int>(b * kBlock); i < end; ++i)
+        if (!rows.template row<true>(i, nullptr, sums[b])) {
+          ev.stale = true;
+          return ev;
+        }
+    }
+  } else {
+    list.prepare_partner_index();
+    double* q = list.pair_scratch();
+    std::atomic<bool> stale{false};
+    for_blocks(n, threads, [&](long b, long begin, long end) {
+      if (stale.load(std::memory_order_relaxed)) return;
+      detail::PairSums acc;  // a local: the blocks' sums share cache lines
+      for (long i = begin; i < end; ++i)
+        if (!rows.template row<false>(static_cast<int>(i), q, acc)) {
+          stale.store(true, std::memory_order_relaxed);
+          return;
+        }
+      sums[b] = acc;
+    });
+    // for_blocks returns when every block is done: every q and row sum is written.
+    if (!stale.load(std::memory_order_relaxed))
+      for_blocks(n, threads, [&](long, long begin, long end) { rows.gather(list, q, begin, end); });
+    if (stale.load()) {
+      ev.stale = true;
+      return ev;
+    }
+  }
+  detail::PairSums total;
+  for (const detail::PairSums& s : sums) total.add(s);
+  ev.energy = total.e;
+  ev.contacts = total.count;
+  ev.force_sum = total.fsum;
+  ev.virial << total.v00, total.v01, total.v02, total.v01, total.v11, total.v12, total.v02,
+      total.v12, total.v22;
   return ev;
 }
 
@@ -319,9 +482,9 @@ class ForceField {
   long evaluations_ = 0;
 };
 
-/// Largest net force |F_i| over particles of a (N x 3) force array.
+/// Largest net force |F_i| over particles of a (N x 3) force array (NaN if any force is).
 inline double max_force(ConstPositionsRef f) {
-  return f.rows() ? f.rowwise().norm().maxCoeff() : 0.0;
+  return vec::max_row_norm(f.data(), f.rows());
 }
 
 }  // namespace forcehet

@@ -42,8 +42,16 @@ struct LbfgsParams {
 
 namespace detail {
 
+/// a . b over N x 3 arrays, blocked over particles (threads.hpp).
 inline double dot(const Positions& a, const Positions& b) {
-  return (a.array() * b.array()).sum();
+  return vec::dot(a.data(), b.data(), a.rows());
+}
+
+/// a <- a + c b, elementwise over N x 3 arrays.
+inline void add_scaled(Positions& a, double c, const Positions& b) {
+  double* ap = a.data();
+  const double* bp = b.data();
+  vec::each(a.rows(), [&](long k) { ap[k] += c * bp[k]; });
 }
 
 /// Ring buffer of (s, y, 1 / s.y) with the two-loop recursion d = H f (f = -gradient).
@@ -75,14 +83,15 @@ class LbfgsMemory {
     for (long q = 0; q < size_; ++q) {  // newest to oldest
       const long idx = (head_ - q + m) % m;
       alpha_[idx] = rho_[idx] * dot(s_[idx], d);
-      d -= alpha_[idx] * y_[idx];
+      add_scaled(d, -alpha_[idx], y_[idx]);
     }
-    const double gamma = 1.0 / (rho_[head_] * y_[head_].squaredNorm());
-    d *= gamma;
+    const double gamma = 1.0 / (rho_[head_] * dot(y_[head_], y_[head_]));
+    double* dp = d.data();
+    vec::each(d.rows(), [&](long k) { dp[k] *= gamma; });
     for (long q = size_ - 1; q >= 0; --q) {  // oldest to newest
       const long idx = (head_ - q + m) % m;
       const double beta = rho_[idx] * dot(y_[idx], d);
-      d += (alpha_[idx] - beta) * s_[idx];
+      add_scaled(d, alpha_[idx] - beta, s_[idx]);
     }
   }
 
@@ -123,11 +132,19 @@ class LbfgsMethod {
         memory_.clear();
       }
     }
-    if (memory_.size() == 0) d_ = initial_step_ * f_;
-    const double dmax = d_.rowwise().norm().maxCoeff();
+    const long n = x_.rows();
+    double* dp = d_.data();
+    const double* fp = f_.data();
+    double* xp = x_.data();
+    double* x0p = x0_.data();
+    if (memory_.size() == 0) vec::each(n, [&](long k) { dp[k] = initial_step_ * fp[k]; });
+    const double dmax = vec::max_row_norm(dp, n);
     if (!(dmax > 0.0)) return StepOutcome{true, true, "stalled"};  // zero force everywhere
-    if (dmax > lp_.max_move) d_ *= lp_.max_move / dmax;
-    x0_ = x_;
+    if (dmax > lp_.max_move) {
+      const double c = lp_.max_move / dmax;
+      vec::each(n, [&](long k) { dp[k] *= c; });
+    }
+    vec::each(n, [&](long k) { x0p[k] = xp[k]; });
     const double e_old = s.ev.energy;
     // Energy round-off: each overlap carries ~eps * (coordinate scale) of error, so E carries
     // up to sum_c F_c * that; near convergence real decreases are smaller than it.
@@ -138,7 +155,7 @@ class LbfgsMethod {
     bool accepted = false;
     double a = 1.0;
     for (long b = 0; b <= lp_.max_backtracks; ++b) {
-      x_ = x0_ + a * d_;
+      vec::each(n, [&](long k) { xp[k] = x0p[k] + a * dp[k]; });
       trial = ff_.compute(x_, f_new_);
       if (std::isfinite(trial.energy) && trial.energy <= e_old + slack) {
         accepted = true;
@@ -152,8 +169,13 @@ class LbfgsMethod {
       s.ev = ff_.compute(x_, f_);
       return StepOutcome{true, true, "stalled"};
     }
-    s_ = a * d_;
-    y_ = f_ - f_new_;  // gradient change g_new - g_old = -(f_new - f)
+    double* sp = s_.data();
+    double* yp = y_.data();
+    const double* fnp = f_new_.data();
+    vec::each(n, [&](long k) {
+      sp[k] = a * dp[k];
+      yp[k] = fp[k] - fnp[k];  // gradient change g_new - g_old = -(f_new - f)
+    });
     memory_.push(s_, y_);
     f_.swap(f_new_);
     s.ev = trial;

@@ -16,6 +16,7 @@
 
 #include "forcehet/forces.hpp"
 #include "forcehet/lanes.hpp"
+#include "forcehet/threads.hpp"
 #include "forcehet/workspace.hpp"
 
 namespace forcehet {
@@ -240,19 +241,31 @@ struct FireSums {
   double power = 0.0;  ///< P = F . v
 };
 
+/// Summed per block of particles and the blocks in order (threads.hpp).
 inline FireSums fire_sums(const double* f, const double* v, int n) {
-  FireSums s;
-  double fmax2 = 0.0;
-  for (int i = 0; i < n; ++i) {
-    const double* fi = f + 3 * i;
-    const double* vi = v + 3 * i;
-    const double q = fi[0] * fi[0] + fi[1] * fi[1] + fi[2] * fi[2];
-    fmax2 = std::max(fmax2, q);
-    s.f2 += q;
-    s.power += fi[0] * vi[0] + fi[1] * vi[1] + fi[2] * vi[2];
-  }
+  // fmax holds max |F_i|^2 until the end.
+  FireSums s = reduce_blocks(
+      n, FireSums{},
+      [&](long begin, long end) {
+        FireSums b;
+        for (long i = begin; i < end; ++i) {
+          const double* fi = f + 3 * i;
+          const double* vi = v + 3 * i;
+          const double q = fi[0] * fi[0] + fi[1] * fi[1] + fi[2] * fi[2];
+          b.fmax = std::max(b.fmax, q);
+          b.f2 += q;
+          b.power += fi[0] * vi[0] + fi[1] * vi[1] + fi[2] * vi[2];
+        }
+        return b;
+      },
+      [](FireSums a, const FireSums& b) {
+        a.fmax = std::max(a.fmax, b.fmax);
+        a.f2 += b.f2;
+        a.power += b.power;
+        return a;
+      });
   // std::max drops a NaN component; the sum keeps it, so that check_forces still sees it.
-  s.fmax = std::isfinite(s.f2) ? std::sqrt(fmax2) : s.f2;
+  s.fmax = std::isfinite(s.f2) ? std::sqrt(s.fmax) : s.f2;
   return s;
 }
 
@@ -378,7 +391,6 @@ class FireMethod {
     double* xp = x_.data();
     double* fv = f_.data();
     double* vp = v_.data();
-    const long m = 3L * n_;
     double keep = 1.0, towards_f = 0.0;  // v <- keep (v + dt F) + towards_f F
     if (sums_.power > 0.0) {
       ++n_positive_;
@@ -399,39 +411,46 @@ class FireMethod {
         alpha_ = fp_.alpha_start;
       }
       const double back = 0.5 * dt_;  // back half a step to where the power changed sign
-      for (long k = 0; k < m; ++k) {
+      vec::each(n_, [&](long k) {
         xp[k] -= back * vp[k];
         vp[k] = 0.0;
-      }
+      });
       // The kick from v = 0 must use the forces where the step back landed (one evaluation
       // per restart; the stale forces cost 12% more steps on the core benchmark's packing).
       ff_.compute_forces(x_, f_);
     }
     // Semi-implicit Euler, m = 1, with the FIRE mixing; two components at a time, with |v|^2
-    // in two partial sums (a single running sum is a chain of dependent additions). dt is a
-    // local: stores through xp and vp could otherwise alias the member.
+    // in two partial sums (a single running sum is a chain of dependent additions), per block
+    // of particles, the blocks' sums added in block order (threads.hpp). dt is a local: stores
+    // through xp and vp could otherwise alias the member.
     const double dt = dt_;
-    double v2_lo = 0.0, v2_hi = 0.0;
-    long k = 0;
+    v2_ = reduce_blocks(
+        n_, 0.0,
+        [&, keep, towards_f, dt](long begin, long end) {
+          double v2_lo = 0.0, v2_hi = 0.0;
+          long k = 3 * begin;
+          const long stop = 3 * end;
 #if FORCEHET_LANES2
-    Lanes2 v2_lanes = lanes(0.0, 0.0);
-    for (; k + 1 < m; k += 2) {
-      const Lanes2 fk = load2(fv + k);
-      const Lanes2 vk = keep * (load2(vp + k) + dt * fk) + towards_f * fk;
-      store2(vp + k, vk);
-      store2(xp + k, load2(xp + k) + dt * vk);
-      v2_lanes += vk * vk;
-    }
-    v2_lo = v2_lanes[0];
-    v2_hi = v2_lanes[1];
+          Lanes2 v2_lanes = lanes(0.0, 0.0);
+          for (; k + 1 < stop; k += 2) {
+            const Lanes2 fk = load2(fv + k);
+            const Lanes2 vk = keep * (load2(vp + k) + dt * fk) + towards_f * fk;
+            store2(vp + k, vk);
+            store2(xp + k, load2(xp + k) + dt * vk);
+            v2_lanes += vk * vk;
+          }
+          v2_lo = v2_lanes[0];
+          v2_hi = v2_lanes[1];
 #endif
-    for (; k < m; ++k) {
-      const double vk = keep * (vp[k] + dt * fv[k]) + towards_f * fv[k];
-      vp[k] = vk;
-      xp[k] += dt * vk;
-      ((k & 1) ? v2_hi : v2_lo) += vk * vk;
-    }
-    v2_ = v2_lo + v2_hi;
+          for (; k < stop; ++k) {
+            const double vk = keep * (vp[k] + dt * fv[k]) + towards_f * fv[k];
+            vp[k] = vk;
+            xp[k] += dt * vk;
+            (((k - 3 * begin) & 1) ? v2_hi : v2_lo) += vk * vk;
+          }
+          return v2_lo + v2_hi;
+        },
+        [](double a, double b) { return a + b; });
     // Most steps need the forces only (detail::totals_step); NaN forces are caught on every
     // step.
     const bool totals = detail::totals_step(stop_, s.step);
@@ -475,6 +494,7 @@ class CgMethod {
     // A step x += alpha F of about one inverse stiffness: alpha in units of 1 / k.
     alpha_guess_ = 0.05 / ff.potential().k;
     const auto n = x.rows();
+    n_ = n;
     f_.resize(n, 3);
     f_old_.resize(n, 3);
     d_.resize(n, 3);
@@ -489,26 +509,32 @@ class CgMethod {
   }
 
   StepOutcome step(MinimizerState& s) {
+    // Vector sums and updates run blocked over particles (threads.hpp).
+    const double* fp = f_.data();
+    const double* fop = f_old_.data();
+    double* dp = d_.data();
+    double* xp = x_.data();
+    double* x0p = x0_.data();
     // The new direction from the forces of the previous step (on the first, d = F).
     if (s.step > 1) {
-      const double beta_pr = (f_.array() * (f_ - f_old_).array()).sum() / f_old_.squaredNorm();
+      const double beta_pr = vec::dot_diff(fp, fop, n_) / vec::dot(fop, fop, n_);
       double beta = std::max(0.0, beta_pr);
       if (cp_.restart_every > 0 && (s.step - 1) % cp_.restart_every == 0) beta = 0.0;
-      d_ = f_ + beta * d_;
+      vec::each(n_, [&](long k) { dp[k] = fp[k] + beta * dp[k]; });
     }
-    double g0 = (f_.array() * d_.array()).sum();  // -dE/dalpha at alpha = 0
-    if (g0 <= 0.0) {  // not a descent direction: restart along the force
-      d_ = f_;
-      g0 = f_.squaredNorm();
+    double g0 = vec::dot(fp, dp, n_);  // -dE/dalpha at alpha = 0
+    if (g0 <= 0.0) {                   // not a descent direction: restart along the force
+      vec::each(n_, [&](long k) { dp[k] = fp[k]; });
+      g0 = vec::dot(fp, fp, n_);
     }
-    const double dmax = d_.rowwise().norm().maxCoeff();
+    const double dmax = vec::max_row_norm(dp, n_);
     if (dmax == 0.0) return StepOutcome{true, true, "stalled"};
     // Secant search for the zero of g(alpha) = F(x + alpha d) . d.
     // As in FIRE, most evaluations need the forces only (the line search uses F . d); the
     // energy and <F> are summed on detail::totals_step iterations, at a candidate minimum (to
     // confirm the relative test with a fresh <F>) and always when the energy test (etol > 0)
     // needs consecutive energies.
-    x0_ = x_;
+    vec::each(n_, [&](long k) { x0p[k] = xp[k]; });
     double a_prev = 0.0, g_prev = g0;
     double a = std::min(alpha_guess_, cp_.max_move / dmax);
     const bool totals = stop_.etol > 0.0 || detail::totals_step(stop_, s.step);
@@ -516,10 +542,13 @@ class CgMethod {
       s.ev = totals ? ff_.compute(x_, ftrial_) : ff_.compute_forces(x_, ftrial_);
       if (totals) detail::check_finite(s.ev, s.e_limit, s.step);
     };
+    auto move_to = [&](double alpha) {
+      vec::each(n_, [&](long k) { xp[k] = x0p[k] + alpha * dp[k]; });
+    };
     for (long it = 0; it < cp_.line_max; ++it) {
-      x_ = x0_ + a * d_;
+      move_to(a);
       evaluate();
-      const double g = (ftrial_.array() * d_.array()).sum();
+      const double g = vec::dot(ftrial_.data(), dp, n_);
       if (std::abs(g) <= cp_.line_tol * g0) break;
       double a_next;
       if (g_prev - g > 0.0) {
@@ -533,7 +562,7 @@ class CgMethod {
       g_prev = g;
       a = std::max(a_next, 0.0);
       if (it + 1 == cp_.line_max) {  // evaluate at the last estimate so x and forces agree
-        x_ = x0_ + a * d_;
+        move_to(a);
         evaluate();
       }
     }
@@ -555,6 +584,7 @@ class CgMethod {
   const StopCriteria& stop_;
   const CgParams& cp_;
   Positions f_, f_old_, d_, x0_, ftrial_;
+  long n_ = 0;
   double alpha_guess_;
 };
 

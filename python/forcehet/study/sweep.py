@@ -27,6 +27,7 @@ from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
 from forcehet.study.jobs import run_job
+from forcehet.system import threads
 
 log = logging.getLogger(__name__)
 
@@ -80,7 +81,17 @@ def run_pinned(fn: Callable, job):
         return fn(job)
 
 
-def _pool_worker_init() -> None:
+def threads_per_worker(workers: int) -> int:
+    """Core threads of each of `workers` pool processes: the chosen count (OMP_NUM_THREADS or
+    forcehet.set_num_threads in this process) if there is one, else max(1, cores // workers),
+    so that processes times threads do not exceed the cores."""
+    if threads.num_threads_chosen():
+        return threads.get_num_threads()
+    return max(1, threads.cores() // workers)
+
+
+def _pool_worker_init(core_threads: int = 1) -> None:
+    threads.set_num_threads(core_threads)
     # The parent handles Ctrl-C and terminates the workers; a worker that took SIGINT itself
     # would print a traceback per process.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -119,7 +130,10 @@ def _stop_pool(ex: ProcessPoolExecutor) -> None:
 def _pool(jobs, fn, workers: int) -> Iterator:
     # spawn: workers start clean (no inherited threads or open HDF5 handles).
     ex = ProcessPoolExecutor(
-        max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_pool_worker_init
+        max_workers=workers,
+        mp_context=mp.get_context("spawn"),
+        initializer=_pool_worker_init,
+        initargs=(threads_per_worker(workers),),
     )
     finished = False
     try:

@@ -1,0 +1,166 @@
+// Threads inside one call, and the fixed blocks that keep results independent of how many
+// there are.
+//
+// Every parallel loop of the core runs over blocks of kBlock particles. Each block's partial
+// sums are taken in one fixed order by whichever thread runs it, and the blocks' partials are
+// then added in block order by one thread; the block size does not depend on the thread
+// count, so a run gives the same bits on 1, 2 or 64 threads. Loops without a reduction
+// (x <- x + a d) are split the same way.
+//
+// The threads are a small pool (threads.cpp), not OpenMP's fork-join teams: the calling
+// thread takes blocks itself, helpers take the rest as they wake up, and the call returns when
+// every block is done, without waiting for helpers that had not started. On a machine busy
+// with other work an OpenMP team waits at every loop's end for its slowest thread to be
+// scheduled (measured: a minimisation 30x slower on two threads than on one, with the load
+// at four jobs per core); here a helper that does not get a core costs nothing.
+#pragma once
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <vector>
+
+namespace forcehet {
+
+/// Particles per block of every parallel loop and reduction (fixed: see the file comment).
+constexpr long kBlock = 1024;
+/// Below this many particles a loop runs on the calling thread alone: waking a helper costs
+/// a few microseconds, more than such a loop takes.
+constexpr long kMinParallel = 2 * kBlock;
+/// At most this many threads.
+constexpr int kMaxThreads = 1024;
+
+/// Threads a parallel loop of the core uses: the count set by set_num_threads, or else
+/// OMP_NUM_THREADS (its first entry) if set, or else the cores this process may run on.
+int num_threads();
+
+/// Sets the thread count of the core's loops (1 <= n <= kMaxThreads), or with n = 0 returns
+/// to the default (OMP_NUM_THREADS, else the cores).
+void set_num_threads(int n);
+
+/// True when set_num_threads chose the count.
+bool num_threads_set();
+
+namespace detail {
+/// Runs body(ctx, b) for b in [0, nb) on up to `threads` threads, the caller included, and
+/// returns when all are done. body must not throw.
+void run_blocks(long nb, int threads, void (*body)(void*, long), void* ctx);
+}  // namespace detail
+
+/// Number of blocks of n particles.
+inline long block_count(long n) {
+  return (n + kBlock - 1) / kBlock;
+}
+
+/// Threads for a loop over n particles.
+inline int threads_for(long n) {
+  return n >= kMinParallel ? num_threads() : 1;
+}
+
+/// body(b, begin, end) for each block b of particles [begin, end) of n, on `threads` threads
+/// (blocks handed out one at a time, so that a core slowed by other work takes fewer).
+/// body must not throw.
+template <class Body>
+void for_blocks(long n, int threads, Body&& body) {
+  const long nb = block_count(n);
+  if (threads <= 1 || nb <= 1) {
+    for (long b = 0; b < nb; ++b) body(b, b * kBlock, std::min(n, (b + 1) * kBlock));
+    return;
+  }
+  struct Ctx {
+    Body* body;
+    long n;
+  } ctx{&body, n};
+  detail::run_blocks(
+      nb, threads,
+      [](void* c, long b) {
+        const Ctx& k = *static_cast<Ctx*>(c);
+        (*k.body)(b, b * kBlock, std::min(k.n, (b + 1) * kBlock));
+      },
+      &ctx);
+}
+
+/// partial(begin, end) over the blocks of n particles, folded in block order with add(acc, p)
+/// from init: the same result whatever the thread count.
+template <class T, class Partial, class Add>
+T reduce_blocks(long n, T init, Partial&& partial, Add&& add) {
+  const long nb = block_count(n);
+  std::vector<T> parts(static_cast<std::size_t>(nb));
+  for_blocks(n, threads_for(n),
+             [&](long b, long begin, long end) { parts[b] = partial(begin, end); });
+  for (const T& p : parts) init = add(init, p);
+  return init;
+}
+
+/// Sums over N x 3 row-major arrays (3 n doubles), blocked by particle as above.
+namespace vec {
+
+/// a . b; each block sums in four interleaved partial sums (a fixed pattern).
+inline double dot(const double* a, const double* b, long n) {
+  return reduce_blocks(
+      n, 0.0,
+      [&](long begin, long end) {
+        double s[4] = {0.0, 0.0, 0.0, 0.0};
+        long k = 3 * begin;
+        const long stop = 3 * end;
+        for (; k + 3 < stop; k += 4)
+          for (int l = 0; l < 4; ++l) s[l] += a[k + l] * b[k + l];
+        for (; k < stop; ++k) s[0] += a[k] * b[k];
+        return (s[0] + s[1]) + (s[2] + s[3]);
+      },
+      [](double x, double y) { return x + y; });
+}
+
+/// a . (a - b), the numerator of the Polak-Ribiere beta.
+inline double dot_diff(const double* a, const double* b, long n) {
+  return reduce_blocks(
+      n, 0.0,
+      [&](long begin, long end) {
+        double s[4] = {0.0, 0.0, 0.0, 0.0};
+        long k = 3 * begin;
+        const long stop = 3 * end;
+        for (; k + 3 < stop; k += 4)
+          for (int l = 0; l < 4; ++l) s[l] += a[k + l] * (a[k + l] - b[k + l]);
+        for (; k < stop; ++k) s[0] += a[k] * (a[k] - b[k]);
+        return (s[0] + s[1]) + (s[2] + s[3]);
+      },
+      [](double x, double y) { return x + y; });
+}
+
+/// max_i |a_i| over the rows a_i; NaN when any component is NaN.
+inline double max_row_norm(const double* a, long n) {
+  struct Part {
+    double max2 = 0.0;
+    bool nan = false;  // std::max drops a NaN: carried here
+  };
+  const Part p = reduce_blocks(
+      n, Part{},
+      [&](long begin, long end) {
+        Part q;
+        for (long i = begin; i < end; ++i) {
+          const double* r = a + 3 * i;
+          const double r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+          q.max2 = std::max(q.max2, r2);
+          q.nan |= std::isnan(r2);
+        }
+        return q;
+      },
+      [](Part x, const Part& y) {
+        x.max2 = std::max(x.max2, y.max2);
+        x.nan |= y.nan;
+        return x;
+      });
+  return p.nan ? NAN : std::sqrt(p.max2);
+}
+
+/// op(k) for every component k of 3 n (elementwise: any split gives the same result).
+template <class Op>
+void each(long n, Op&& op) {
+  for_blocks(n, threads_for(n), [&](long, long begin, long end) {
+    for (long k = 3 * begin; k < 3 * end; ++k) op(k);
+  });
+}
+
+}  // namespace vec
+
+}  // namespace forcehet
