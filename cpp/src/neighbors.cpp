@@ -402,9 +402,15 @@ void NeighborList::prepare_partner_index() const {
   t_first_.assign(n + 1, 0);
   for (const int j : partner_) ++t_first_[j + 1];
   for (int j = 0; j < n; ++j) t_first_[j + 1] += t_first_[j];
-  t_slot_.resize(partner_.size());
+  t_entry_.resize(partner_.size());
+  t_row_.resize(partner_.size());
   std::vector<int> fill(t_first_.begin(), t_first_.end() - 1);
-  for (std::size_t k = 0; k < partner_.size(); ++k) t_slot_[k] = fill[partner_[k]]++;
+  for (int i = 0; i < n; ++i)
+    for (int k = first_[i]; k < first_[i + 1]; ++k) {
+      const int t = fill[partner_[k]]++;
+      t_entry_[t] = k;
+      t_row_[t] = i;
+    }
   t_ready_ = true;
 }
 

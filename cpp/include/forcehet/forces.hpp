@@ -119,10 +119,9 @@ struct PairSums {
 
 /// The rows of the grouped loop. row<Scatter>(i, ...) evaluates the pairs of row i.
 /// Scatter: the force on each partner j is added to f[j] at once and the row's own sum to
-/// f[i] (the single-threaded loop). Otherwise the force on the partner of entry k goes to
-/// out[3 slot[k] ..], grouped by partner, and the row's own sum is written to f[i]; gather()
-/// then adds the partners' forces in the order the scattering loop adds them, so both give
-/// the same bits.
+/// f[i] (the single-threaded loop). Otherwise each pair's F / r goes to q[k] and the row's own
+/// sum is written to f[i]; gather() then adds the partners' contributions, row by row, in the
+/// order the scattering loop adds them, so both give the same bits.
 template <Sums S, class Pot>
 struct PairRows {
   static constexpr bool totals = S != Sums::forces;
@@ -154,7 +153,7 @@ struct PairRows {
 
   /// False (and nothing summed) when particle i moved more than max_move from reference.
   template <bool Scatter>
-  bool row(int i, double* __restrict out, const int* slot, PairSums& acc) const {
+  bool row(int i, double* __restrict q_out, PairSums& acc) const {
     // Locals shadowing the members: through the pointers, every store to f might alias the
     // members (and the sums and the potential's parameters), and the compiler would reload
     // them for each pair.
@@ -202,10 +201,7 @@ struct PairRows {
         f[3 * j + 1] += fy;
         f[3 * j + 2] += fz;
       } else {
-        double* o = out + 3L * slot[k];
-        o[0] = fx;
-        o[1] = fy;
-        o[2] = fz;
+        q_out[k] = q;
       }
       if constexpr (S == Sums::all) {
         v00 += fx * dx;
@@ -256,12 +252,7 @@ struct PairRows {
         store2(f + 3 * j1, load2(f + 3 * j1) + f1);
         f[3 * j1 + 2] += fz[1];
       } else {
-        double* o0 = out + 3L * slot[k];
-        double* o1 = out + 3L * slot[k + 1];
-        store2(o0, f0);
-        o0[2] = fz[0];
-        store2(o1, f1);
-        o1[2] = fz[1];
+        store2(q_out + k, q);
       }
       if constexpr (S == Sums::all) {
         for (int l = 0; l < 2; ++l) {
@@ -309,17 +300,31 @@ struct PairRows {
   }
 
   /// After row<false> over every row: f[j] <- (sum of the forces on j from the rows that list
-  /// it, in entry order) + f[j], for j in [begin, end); out holds those forces, three doubles
-  /// per entry, grouped by j (NeighborList::partner_first).
-  void gather(const NeighborList& list, const double* __restrict out, long begin, long end) const {
+  /// it, in entry order) + f[j], for j in [begin, end); q holds each entry's F / r.
+  void gather(const NeighborList& list, const double* __restrict q, long begin, long end) const {
+    const std::uint16_t* const image = this->image;
+    const Vec3* const shifts = this->shifts;
+    const double* const x = this->x;
     double* __restrict const f = this->f;
     const int* t_first = list.partner_first().data();
+    const int* t_entry = list.partner_entry().data();
+    const int* t_row = list.partner_row().data();
     for (long j = begin; j < end; ++j) {
+      const double xj = x[3 * j], yj = x[3 * j + 1], zj = x[3 * j + 2];
       double fx = 0.0, fy = 0.0, fz = 0.0;
-      for (long t = t_first[j]; t < t_first[j + 1]; ++t) {
-        fx += out[3 * t];
-        fy += out[3 * t + 1];
-        fz += out[3 * t + 2];
+      for (int t = t_first[j]; t < t_first[j + 1]; ++t) {
+        const int k = t_entry[t], i = t_row[t];
+        const double qk = q[k];
+        double dx = xj - x[3 * i], dy = yj - x[3 * i + 1], dz = zj - x[3 * i + 2];
+        if (image[k]) {
+          const Vec3& s = shifts[image[k]];
+          dx += s[0];
+          dy += s[1];
+          dz += s[2];
+        }
+        fx += qk * dx;
+        fy += qk * dy;
+        fz += qk * dz;
       }
       double* fj = f + 3 * j;
       fj[0] = fx + fj[0];
@@ -338,10 +343,10 @@ struct PairRows {
 /// beside the forces are taken.
 ///
 /// Threads (threads.hpp): on one thread each pair's force is added to both particles at once.
-/// On more, the rows run in parallel storing each pair's force grouped by partner, and a second
-/// parallel pass adds to each particle the forces from the rows that list it, in the same
-/// order: the forces are the same bits on any number of threads. The energy and the other sums are
-/// summed per block of kBlock rows, and the blocks' sums in block order, on one thread as on many.
+/// On more, the rows run in parallel storing each pair's F / r, and a second parallel pass
+/// adds to each particle the forces from the rows that list it, in the same order: the forces
+/// are the same bits on any number of threads. The energy and the other sums are summed per
+/// block of kBlock rows, and the blocks' sums in block order, on one thread as on many.
 ///
 /// With `reference` non-null, the loop also checks that no particle moved more than
 /// `max_move` from `reference` (N x 3), the positions the list was built from; if one did,
@@ -361,30 +366,28 @@ Evaluation pair_forces(const Pot& pot, const NeighborList& list, const double* x
     for (long b = 0; b < nb; ++b) {
       const int end = static_cast<int>(std::min<long>(n, (b + 1) * kBlock));
       for (int i = static_cast<int>(b * kBlock); i < end; ++i)
-        if (!rows.template row<true>(i, nullptr, nullptr, sums[b])) {
+        if (!rows.template row<true>(i, nullptr, sums[b])) {
           ev.stale = true;
           return ev;
         }
     }
   } else {
     list.prepare_partner_index();
-    double* out = list.pair_scratch();
-    const int* slot = list.partner_slot().data();
+    double* q = list.pair_scratch();
     std::atomic<bool> stale{false};
     for_blocks(n, threads, [&](long b, long begin, long end) {
       if (stale.load(std::memory_order_relaxed)) return;
       detail::PairSums acc;  // a local: the blocks' sums share cache lines
       for (long i = begin; i < end; ++i)
-        if (!rows.template row<false>(static_cast<int>(i), out, slot, acc)) {
+        if (!rows.template row<false>(static_cast<int>(i), q, acc)) {
           stale.store(true, std::memory_order_relaxed);
           return;
         }
       sums[b] = acc;
     });
-    // for_blocks returns when every block is done: every pair force and row sum is written.
+    // for_blocks returns when every block is done: every q and row sum is written.
     if (!stale.load(std::memory_order_relaxed))
-      for_blocks(n, threads,
-                 [&](long, long begin, long end) { rows.gather(list, out, begin, end); });
+      for_blocks(n, threads, [&](long, long begin, long end) { rows.gather(list, q, begin, end); });
     if (stale.load()) {
       ev.stale = true;
       return ev;

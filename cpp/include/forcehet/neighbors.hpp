@@ -56,17 +56,18 @@ class NeighborList {
   const std::vector<int>& partner() const { return partner_; }
   const std::vector<std::uint16_t>& image() const { return image_; }
   const std::vector<Vec3>& shifts() const { return shifts_; }
-  // The same entries grouped by their second particle, for the threaded force loop: entry k
-  // has the slot partner_slot()[k], and the entries with partner j fill the slots
-  // partner_first()[j] .. partner_first()[j+1] in increasing k. Made on the first call of
-  // prepare_partner_index() after a build (single-threaded runs never need them).
+  // The same entries by their second particle, for the threaded force loop: the entries k
+  // with partner_[k] == j are partner_entry()[partner_first()[j] .. partner_first()[j+1]) in
+  // increasing k, and partner_row() holds each one's first particle. Made on the first call
+  // of prepare_partner_index() after a build (single-threaded runs never need them).
   void prepare_partner_index() const;
   const std::vector<int>& partner_first() const { return t_first_; }
-  const std::vector<int>& partner_slot() const { return t_slot_; }
-  /// Scratch of three doubles per entry for the threaded force loop. Two evaluations over one
+  const std::vector<int>& partner_entry() const { return t_entry_; }
+  const std::vector<int>& partner_row() const { return t_row_; }
+  /// Scratch of one double per entry for the threaded force loop. Two evaluations over one
   /// list must not run at the same time.
   double* pair_scratch() const {
-    scratch_.resize(3 * partner_.size());
+    scratch_.resize(partner_.size());
     return scratch_.data();
   }
   double skin() const { return skin_; }
@@ -81,7 +82,7 @@ class NeighborList {
   std::vector<std::uint16_t> image_;
   std::vector<Vec3> shifts_;
   mutable bool t_ready_ = false;
-  mutable std::vector<int> t_first_, t_slot_;
+  mutable std::vector<int> t_first_, t_entry_, t_row_;
   mutable std::vector<double> scratch_;
   void group_by_first(int n);
   // The two ways build() enumerates pairs into pairs_ (sorted by first particle).
