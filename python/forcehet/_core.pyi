@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['CgParams', 'FireParams', 'InvalidArgument', 'LbfgsParams', 'MdParams', 'NumericalError', 'StopCriteria', 'blas_vendor', 'contact_angle_histogram', 'contacts', 'coordination', 'evaluate', 'have_cholmod', 'hessian', 'lowest_modes_csr', 'md_run', 'md_stability_limit', 'minimize', 'neighbor_pairs', 'pair_distance_histogram', 'particle_stress', 'potentials', 'rattlers', 'scene_evaluate']
+__all__: list[str] = ['CgParams', 'FireParams', 'InvalidArgument', 'LbfgsParams', 'MdParams', 'NumericalError', 'StopCriteria', 'blas_vendor', 'contact_angle_histogram', 'contacts', 'coordination', 'evaluate', 'get_num_threads', 'have_cholmod', 'hessian', 'lowest_modes_csr', 'md_run', 'md_stability_limit', 'minimize', 'neighbor_pairs', 'num_threads_set', 'pair_distance_histogram', 'particle_stress', 'potentials', 'rattlers', 'scene_evaluate', 'set_num_threads', 'thread_block']
 class InvalidArgument(ValueError):
     pass
 class NumericalError(RuntimeError):
@@ -261,6 +261,10 @@ def evaluate(positions: numpy.typing.NDArray[numpy.float64], radii: numpy.typing
     """
     Energy, forces (N, 3), virial (3, 3) = sum F_ij n_ij (x) r_ij, contact count.
     """
+def get_num_threads() -> int:
+    """
+    Threads the core's loops use now.
+    """
 def hessian(positions: numpy.typing.NDArray[numpy.float64], radii: numpy.typing.NDArray[numpy.float64], box: numpy.typing.NDArray[numpy.float64], periodic: typing.Annotated[collections.abc.Sequence[bool], "FixedSize(3)"], potential: str = 'harmonic', k: typing.SupportsFloat | typing.SupportsIndex = 1.0, remove_rattlers: bool = True) -> dict:
     """
     Sparse Hessian (unit masses) as CSR arrays indptr, indices (int32), data, with dim, kept (original indices of the rows' particles), contacts, self_contacts, seconds.
@@ -285,6 +289,10 @@ def neighbor_pairs(positions: numpy.typing.NDArray[numpy.float64], radii: numpy.
     """
     Half neighbour list (i, j, shift) with |x_j - x_i + shift| < r_i + r_j + skin.
     """
+def num_threads_set() -> bool:
+    """
+    Whether set_num_threads chose the count (rather than the default).
+    """
 def pair_distance_histogram(positions: numpy.typing.NDArray[numpy.float64], keep: numpy.typing.NDArray[numpy.bool], box: numpy.typing.NDArray[numpy.float64], periodic: typing.Annotated[collections.abc.Sequence[bool], "FixedSize(3)"], r_max: typing.SupportsFloat | typing.SupportsIndex, nbins: typing.SupportsInt | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.int64]:
     """
     Counts of minimum-image distances r < r_max over unordered pairs of kept particles.
@@ -301,6 +309,11 @@ def scene_evaluate(positions: numpy.typing.NDArray[numpy.float64], radii: numpy.
     """
     Energy and forces with gravity and a base; base_contacts and base_force.
     """
+def set_num_threads(n: typing.SupportsInt | typing.SupportsIndex) -> None:
+    """
+    Threads of the core's loops (n >= 1), or 0 for the default (OMP_NUM_THREADS, else the cores this process may use).
+    """
 __version__: str = '0.1.0'
 have_cholmod: bool = True
 potentials: tuple = ('harmonic', 'hertzian')
+thread_block: int = 1024

@@ -1,0 +1,143 @@
+"""Threads inside one call: the force loop and a FIRE minimisation on 1 and 2 threads (or
+--threads), at N = 15,401, 51,978 and 240,640 (protocol (i) C6 starts: fcc c^3 cells, 6%
+vacancies with default_rng(0), back to phi = 0.742, c = 16, 24, 40; --quick: c = 16 only).
+
+The thread counts alternate, each configuration measured --repeats times, best kept: on a
+machine shared with other jobs a wall-clock speed-up is depressed, so each run also records
+the CPU seconds of the calling thread and of the whole process (the pool's helpers are the
+difference), and the load average. Results must be bitwise the same on every count; the
+script checks it.
+
+Run: python benchmarks/benchmark_threads.py [--quick] [--threads 1,2] [--repeats 3].
+Writes benchmarks/out/threads.json. Needs the benchmark timers: build _core with
+-DFORCEHET_BENCHMARK_TIMERS=ON (_configs.py).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+import forcehet as fh
+from _configs import require_timers, vacancy_config
+from forcehet import _core
+
+CELLS = [16, 24, 40]
+
+
+def timed(fn):
+    """fn() with its wall, calling-thread CPU and process CPU seconds."""
+    w0, t0, p0 = time.perf_counter(), time.thread_time(), time.process_time()
+    out = fn()
+    return out, {
+        "wall": time.perf_counter() - w0,
+        "thread_cpu": time.thread_time() - t0,
+        "process_cpu": time.process_time() - p0,
+    }
+
+
+def force_loop(p, repeats: int) -> dict:
+    """Per evaluation: the difference of two timed calls (repeats + 1 and 1 evaluations), so
+    that the list builds the timer does first cancel out."""
+
+    def call(r):
+        return _core.time_force_loop(
+            p.positions, p.radii, p.box, p.periodic, fh.DEFAULT_SKIN, r, False
+        )
+
+    _, t1 = timed(lambda: call(1))
+    many, tn = timed(lambda: call(repeats + 1))
+    per = {k: (tn[k] - t1[k]) / repeats for k in tn}
+    per["pairs"] = many["pairs"]
+    per["energy"] = many["energy"]
+    return per
+
+
+def minimisation(p, method: str) -> dict:
+    r, t = timed(lambda: fh.minimize(p, method, force_tol=1e-13))
+    t.update(
+        steps=r.steps,
+        evaluations=r.evaluations,
+        energy=r.energy,
+        positions_sum=float(np.abs(r.packing.positions).sum()),
+        bits=hashlib.sha256(r.packing.positions.tobytes()).hexdigest(),
+    )
+    return t
+
+
+def best(runs: list[dict]) -> dict:
+    return min(runs, key=lambda r: r["wall"])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--quick", action="store_true", help="N = 15,401 only")
+    ap.add_argument("--threads", default="1,2")
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--method", default="fire")
+    ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "threads.json"))
+    args = ap.parse_args()
+    require_timers()
+    counts = [int(t) for t in args.threads.split(",")]
+    rows = []
+    for cells in CELLS[:1] if args.quick else CELLS:
+        p = vacancy_config(cells, 0.06, seed=0)
+        evals = max(10, int(4e6 / (4 * cells**3)))
+        loop = {t: [] for t in counts}
+        mini = {t: [] for t in counts}
+        load = [os.getloadavg()]
+        for _ in range(args.repeats):
+            for t in counts:
+                fh.set_num_threads(t)
+                loop[t].append(force_loop(p, evals))
+        for _ in range(args.repeats):
+            for t in counts:
+                fh.set_num_threads(t)
+                mini[t].append(minimisation(p, args.method))
+        load.append(os.getloadavg())
+        fh.set_num_threads(None)
+        bits = {r["bits"] for t in counts for r in mini[t]}
+        energies = {r["energy"] for t in counts for r in loop[t]}
+        row = {
+            "n": p.n,
+            "cells": cells,
+            "load_average": load,
+            "same_bits": len(bits) == 1 and len(energies) == 1,
+            "force_loop": {t: best(loop[t]) for t in counts},
+            "minimize": {t: best(mini[t]) for t in counts},
+        }
+        base = counts[0]
+        for part in ("force_loop", "minimize"):
+            b = row[part][base]
+            for t in counts:
+                r = row[part][t]
+                r["speedup"] = b["wall"] / r["wall"]
+                # CPU of all threads against one thread's: the work threads add.
+                r["cpu_ratio"] = r["process_cpu"] / b["process_cpu"]
+                r["helper_cpu"] = r["process_cpu"] - r["thread_cpu"]
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+    out = {"method": args.method, "threads": counts, "cores": len(os.sched_getaffinity(0))}
+    out["rows"] = rows
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(json.dumps(out, indent=1))
+    print("\n| N | part | threads | wall (s) | speed-up | main CPU | helper CPU | CPU ratio |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    for row in rows:
+        for part in ("force_loop", "minimize"):
+            for t in counts:
+                r = row[part][t]
+                print(
+                    f"| {row['n']:,} | {part} | {t} | {r['wall']:.4g} | {r['speedup']:.2f} | "
+                    f"{r['thread_cpu']:.4g} | {r['helper_cpu']:.4g} | {r['cpu_ratio']:.2f} |"
+                )
+
+
+if __name__ == "__main__":
+    main()

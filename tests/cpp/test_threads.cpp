@@ -1,0 +1,193 @@
+// Threads inside one call (threads.hpp): the force loop, the neighbour list, the minimisers,
+// MD and the Hessian give the same bits on 1, 2, 3 and 8 threads, and the threaded two-pass
+// force loop gives the one-pass loop's forces.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "forcehet/hessian.hpp"
+#include "forcehet/integrate.hpp"
+#include "forcehet/lbfgs.hpp"
+#include "forcehet/minimize.hpp"
+#include "forcehet/threads.hpp"
+
+using forcehet::Box;
+using forcehet::ForceField;
+using forcehet::Harmonic;
+using forcehet::Positions;
+using forcehet::Vec3;
+
+namespace {
+
+struct Scene {
+  Positions x;
+  Eigen::VectorXd r;
+  Box box;
+};
+
+// N random centres at packing fraction phi in a box of aspect (ax, 1, 1), radii 0.5 or 0.7
+// (seeded). N is above kMinParallel, so that the loops do start threads.
+Scene scene(unsigned seed, int n, double phi, double ax = 1.0) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Eigen::VectorXd r(n);
+  double vol = 0.0;
+  for (int p = 0; p < n; ++p) {
+    r[p] = u(rng) < 0.5 ? 0.5 : 0.7;
+    vol += 4.0 / 3.0 * std::acos(-1.0) * r[p] * r[p] * r[p];
+  }
+  const double L = std::cbrt(vol / phi / ax);
+  Scene s{Positions(n, 3), r, Box(Vec3(ax * L, L, L), {true, true, true})};
+  for (int p = 0; p < n; ++p)
+    for (int a = 0; a < 3; ++a) s.x(p, a) = u(rng) * s.box.length[a];
+  return s;
+}
+
+bool same_bits(const Positions& a, const Positions& b) {
+  return a.rows() == b.rows() && std::memcmp(a.data(), b.data(), sizeof(double) * a.size()) == 0;
+}
+
+// Everything a run produced, to compare across thread counts.
+struct Outcome {
+  Positions x;
+  double energy = 0.0, fmax = 0.0;
+  long steps = 0;
+  bool operator==(const Outcome& o) const {
+    return same_bits(x, o.x) && std::memcmp(&energy, &o.energy, sizeof energy) == 0 &&
+           std::memcmp(&fmax, &o.fmax, sizeof fmax) == 0 && steps == o.steps;
+  }
+};
+
+Outcome minimise(const Scene& s, const std::string& method) {
+  ForceField ff(Harmonic{1.0}, s.r, s.box, 0.1);
+  Positions x = s.x;
+  forcehet::StopCriteria stop;
+  stop.max_steps = 200;
+  forcehet::MinimizeResult r;
+  if (method == "fire") r = forcehet::minimize_fire(ff, x, stop);
+  if (method == "cg") r = forcehet::minimize_cg(ff, x, stop);
+  if (method == "lbfgs") r = forcehet::minimize_lbfgs(ff, x, stop);
+  return {x, r.energy, r.max_force, r.steps};
+}
+
+Outcome md(const Scene& s) {
+  ForceField ff(Harmonic{1.0}, s.r, s.box, 0.1);
+  Positions x = s.x, v = Positions::Zero(s.x.rows(), 3);
+  forcehet::MdParams p;
+  p.dt = 0.05;
+  p.damping = 0.1;
+  p.temperature = 1e-4;
+  p.seed = 3;
+  p.max_steps = 100;
+  const auto r = forcehet::run_md(ff, x, v, p, 1.0, 1.0);
+  return {x, r.energy, r.max_force, r.steps};
+}
+
+// Restores the default thread count when a test ends.
+struct Threads {
+  explicit Threads(int n) { forcehet::set_num_threads(n); }
+  ~Threads() { forcehet::set_num_threads(0); }
+};
+
+}  // namespace
+
+TEST_CASE("minimisers and MD give the same bits on any thread count", "[threads]") {
+  // Cubic (cell pairs) and thin (per-particle scan over images) boxes.
+  const Scene cubic = scene(7, 3000, 0.66), thin = scene(9, 2600, 0.55, 0.02);
+  REQUIRE(thin.box.length[0] < 3 * 1.5);
+  for (const Scene* s : {&cubic, &thin}) {
+    std::vector<Outcome> runs[4];
+    for (const int n : {1, 2, 3, 8}) {
+      Threads t(n);
+      REQUIRE(forcehet::num_threads() == n);
+      runs[0].push_back(minimise(*s, "fire"));
+      runs[1].push_back(minimise(*s, "cg"));
+      runs[2].push_back(minimise(*s, "lbfgs"));
+      runs[3].push_back(md(*s));
+    }
+    for (auto& r : runs) {
+      REQUIRE(r[0].steps > 0);
+      for (std::size_t q = 1; q < r.size(); ++q) CHECK(r[q] == r[0]);
+    }
+  }
+}
+
+TEST_CASE("the threaded force loop gives the one-pass loop's forces", "[threads]") {
+  const Scene s = scene(11, 5000, 0.70);
+  forcehet::NeighborList list(0.1);
+  list.build(s.x, s.r, s.box);
+  Positions f1(s.x.rows(), 3), f4(s.x.rows(), 3);
+  forcehet::Evaluation e1, e4;
+  {
+    Threads t(1);
+    e1 = forcehet::pair_forces(Harmonic{1.0}, list, s.x.data(), s.r.data(), f1.data(), 5000);
+  }
+  {
+    Threads t(4);
+    e4 = forcehet::pair_forces(Harmonic{1.0}, list, s.x.data(), s.r.data(), f4.data(), 5000);
+  }
+  CHECK(same_bits(f1, f4));
+  CHECK(e1.energy == e4.energy);
+  CHECK(e1.contacts == e4.contacts);
+  CHECK(e1.virial == e4.virial);
+  REQUIRE(e1.contacts > 1000);
+  // And the plain reference loop agrees to round-off (it sums in another order).
+  Positions fr(s.x.rows(), 3);
+  const auto er =
+      forcehet::pair_forces(Harmonic{1.0}, list.pairs(), s.x.data(), s.r.data(), fr.data(), 5000);
+  CHECK((fr - f4).cwiseAbs().maxCoeff() <= 1e-12 * f4.cwiseAbs().maxCoeff());
+  CHECK(std::abs(er.energy - e4.energy) <= 1e-12 * er.energy);
+}
+
+TEST_CASE("a stale list is detected on any thread count", "[threads]") {
+  const Scene s = scene(13, 4000, 0.66);
+  forcehet::NeighborList list(0.1);
+  list.build(s.x, s.r, s.box);
+  Positions moved = s.x, f(s.x.rows(), 3);
+  moved(3500, 1) += 0.2;  // more than skin / 2, in a late block
+  for (const int n : {1, 2, 8}) {
+    Threads t(n);
+    const auto ev = forcehet::pair_forces(Harmonic{1.0}, list, moved.data(), s.r.data(), f.data(),
+                                          4000, list.reference().data(), list.max_move());
+    CHECK(ev.stale);
+  }
+}
+
+TEST_CASE("neighbour lists and Hessians are the same on any thread count", "[threads]") {
+  const Scene cubic = scene(17, 3000, 0.70), thin = scene(19, 2600, 0.60, 0.02);
+  for (const Scene* s : {&cubic, &thin}) {
+    std::vector<forcehet::Pair> pairs[2];
+    forcehet::Hessian h[2];
+    int q = 0;
+    for (const int n : {1, 3}) {
+      Threads t(n);
+      forcehet::NeighborList list(0.1);
+      list.build(s->x, s->r, s->box);
+      pairs[q] = list.pairs();
+      h[q] = forcehet::build_hessian(s->x, s->r, s->box, forcehet::PotentialKind::of<Harmonic>(),
+                                     1.0, false);
+      ++q;
+    }
+    REQUIRE(pairs[0].size() == pairs[1].size());
+    for (std::size_t k = 0; k < pairs[0].size(); ++k) {
+      CHECK(pairs[0][k].i == pairs[1][k].i);
+      CHECK(pairs[0][k].j == pairs[1][k].j);
+      CHECK(pairs[0][k].shift == pairs[1][k].shift);
+    }
+    REQUIRE(h[0].matrix.nonZeros() == h[1].matrix.nonZeros());
+    const auto nnz = static_cast<std::size_t>(h[0].matrix.nonZeros());
+    CHECK(std::memcmp(h[0].matrix.valuePtr(), h[1].matrix.valuePtr(), nnz * sizeof(double)) == 0);
+    CHECK(std::memcmp(h[0].matrix.innerIndexPtr(), h[1].matrix.innerIndexPtr(),
+                      nnz * sizeof(int)) == 0);
+  }
+}
+
+TEST_CASE("the thread count is validated", "[threads]") {
+  CHECK_THROWS_AS(forcehet::set_num_threads(-1), forcehet::InvalidArgument);
+  CHECK_THROWS_AS(forcehet::set_num_threads(forcehet::kMaxThreads + 1), forcehet::InvalidArgument);
+  Threads t(5);
+  CHECK(forcehet::num_threads() == 5);
+  CHECK(forcehet::num_threads_set());
+}
