@@ -1,7 +1,14 @@
-"""The study as a list of jobs: which configurations each figure needs, at two scales.
+"""The study as a list of jobs: which configurations each figure needs, at several scales.
 
 A Job is a pure function of its parameters (every random choice is seeded by them), so the
 same plan gives the same results whichever executor runs it and in whatever order.
+
+Scales: "tiny", "quick" and "paper" run every figure; "study" runs the figures of protocols
+(i) and (ii), the amorphous packings and the low modes (Figs. 1-3, 5, 6, 9, 10) at the study's
+N = 16,384 and 5 realisations, without protocol (iii), Fig. 8 and the MD variants; "paths"
+is the bistability study: protocols (i) and (ii), C6..C12, ten realisations, one job per
+relaxation path (see PATHS), listed in priority order so that a run cut short holds the most
+important jobs and a rerun completes the rest.
 """
 
 from __future__ import annotations
@@ -12,7 +19,21 @@ import numpy as np
 
 from forcehet.protocols.labels import LABELS
 
+#: The scales that draw every figure (what `forcehet reproduce --scale` has offered).
 SCALES = ("tiny", "quick", "paper")
+#: Scales of part of the study: the study's sizes within reach, and the bistability study.
+EXTRA_SCALES = ("study", "paths")
+ALL_SCALES = SCALES + EXTRA_SCALES
+#: What each scale is for, one line each.
+DESCRIPTIONS = {
+    "tiny": "seconds; N = 108, for tests and smoke runs, not the study's physics",
+    "quick": "minutes; N = 2048, every figure with the study's trends",
+    "paper": "hours to days; the study's sizes and ensembles",
+    "study": "Figs. 1-3, 5, 6, 9, 10 at N = 16,384 with 5 realisations (about half an hour "
+    "on 2 cores, docs/performance.md)",
+    "paths": "ordered fraction of protocols (i), (ii) C6..C12 per relaxation path, N = 16,384, "
+    "10 realisations (hours on one core, docs/bistability.md)",
+}
 
 
 @dataclass(frozen=True)
@@ -45,6 +66,7 @@ class Scale:
     glass_n: int
     melt_cells: int
     md_variants: bool  # protocols (i), (ii) again with quenched MD
+    fig8: bool = True  # the glass and the partially melted crystal of Fig. 8
 
     @property
     def n(self) -> int:
@@ -96,15 +118,135 @@ PAPER = Scale(
 )
 
 
-def scale(name: str) -> Scale:
-    """The Scale called `name` ("tiny", "quick" or "paper")."""
-    if name not in SCALES:
-        raise ValueError(f"scale must be one of {list(SCALES)}, got {name!r}")
-    return {"tiny": TINY, "quick": QUICK, "paper": PAPER}[name]
+#: The study's sizes for the figures of protocols (i) and (ii), A1, A2 and the low modes:
+#: PAPER without protocol (iii), Fig. 8 and the MD variants.
+STUDY = Scale(
+    "study",
+    cells=16,
+    seeds=5,
+    seeds_ii=5,
+    amorphous_n=16384,
+    modes_k=256,
+    sediment_cells=(20, 20, 20),
+    sediment_labels=(),
+    sediment_seeds=0,
+    glass_n=256000,
+    melt_cells=40,
+    md_variants=False,
+    fig8=False,
+)
+
+#: Relaxation paths of the bistability study: key segment -> (method, removal steps).
+#: "md" is quenched (damped) molecular dynamics; "cg-x4" removes (or resizes) the particles
+#: in four equal random batches, minimising with CG after each.
+PATHS = {
+    "cg": ("cg", 1),
+    "fire": ("fire", 1),
+    "lbfgs": ("lbfgs", 1),
+    "md": ("md", 1),
+    "cg-x4": ("cg", 4),
+}
+#: The protocols of the bistability study: key segment -> job kind.
+PATH_PROTOCOLS = {"i": "vacancies", "ii": "bidisperse"}
 
 
-def jobs(s: Scale) -> list:
-    """Every job of the study at scale s, in the order the figures need them."""
+@dataclass(frozen=True)
+class PathsScale:
+    """The bistability study: for each protocol, label, relaxation path and seed, one job
+    keyed "paths/<protocol>/<path>/<label>/seed<k>" (e.g. "paths/i/cg/C8/seed3").
+
+    The jobs are listed in priority order: the fast paths of protocol (i) for every seed,
+    then those of protocol (ii), then the slow paths for the first `slow_first_seeds` seeds,
+    then for the rest; within each block seed by seed, so that a run cut short holds the
+    same seeds for every path of the block.
+    """
+
+    name: str
+    cells: int  # fcc cells per axis (N = 4 cells^3 before removal)
+    seeds: int  # realisations per protocol, label and path (seeds 0..seeds-1)
+    labels: tuple  # configuration labels (C1..C12)
+    fast_paths: tuple  # keys of PATHS run first
+    slow_paths: tuple  # keys of PATHS run after both protocols' fast paths
+    slow_first_seeds: int  # seeds of the slow paths run before the rest
+    protocols: tuple = ("i", "ii")
+
+    @property
+    def n(self) -> int:
+        return 4 * self.cells**3
+
+    @property
+    def paths(self) -> tuple:
+        return self.fast_paths + self.slow_paths
+
+
+PATHS_SCALE = PathsScale(
+    "paths",
+    cells=16,
+    seeds=10,
+    labels=("C6", "C7", "C8", "C9", "C10", "C11", "C12"),
+    fast_paths=("cg", "fire", "lbfgs"),
+    slow_paths=("md", "cg-x4"),
+    slow_first_seeds=5,
+)
+
+
+def scale(name: str):
+    """The scale called `name` (one of ALL_SCALES): a Scale, or the PathsScale "paths"."""
+    if name not in ALL_SCALES:
+        raise ValueError(f"scale must be one of {list(ALL_SCALES)}, got {name!r}")
+    return {"tiny": TINY, "quick": QUICK, "paper": PAPER, "study": STUDY, "paths": PATHS_SCALE}[
+        name
+    ]
+
+
+def path_job(s: PathsScale, proto: str, path: str, label: str, seed: int) -> Job:
+    """The job of one protocol ("i" or "ii"), relaxation path (a key of PATHS), label and
+    seed of the bistability study."""
+    if proto not in PATH_PROTOCOLS:
+        raise ValueError(f"proto must be one of {list(PATH_PROTOCOLS)}, got {proto!r}")
+    if path not in PATHS:
+        raise ValueError(f"path must be one of {list(PATHS)}, got {path!r}")
+    method, steps = PATHS[path]
+    return Job(
+        f"paths/{proto}/{path}/{label}/seed{seed}",
+        PATH_PROTOCOLS[proto],
+        {
+            "cells": s.cells,
+            "label": label,
+            "seed": seed,
+            "method": method,
+            "steps": steps,
+            "modes_k": 0,
+        },
+    )
+
+
+def _path_jobs(s: PathsScale) -> list:
+    blocks = [(proto, s.fast_paths, range(s.seeds)) for proto in s.protocols]
+    first = range(min(s.slow_first_seeds, s.seeds))
+    rest = range(len(first), s.seeds)
+    blocks += [(s.protocols, s.slow_paths, first), (s.protocols, s.slow_paths, rest)]
+    out = []
+    for protos, paths, seeds in blocks:
+        protos = (protos,) if isinstance(protos, str) else protos
+        for seed in seeds:
+            for proto in protos:
+                for label in s.labels:
+                    for path in paths:
+                        out.append(path_job(s, proto, path, label, seed))
+    return out
+
+
+def jobs(s) -> list:
+    """Every job of scale s, in the order the figures need them (a PathsScale: in priority
+    order)."""
+    if isinstance(s, PathsScale):
+        return _path_jobs(s)
+    out = _figure_jobs(s)
+    return out if s.fig8 else [j for j in out if not j.key.startswith("fig8/")]
+
+
+def _figure_jobs(s: Scale) -> list:
     out = [Job("fcc/reference", "fcc", {"cells": s.cells, "modes_k": s.modes_k})]
     for label in LABELS:
         for seed in range(s.seeds):
