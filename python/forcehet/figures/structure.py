@@ -229,33 +229,48 @@ def ordered_fraction_table(data) -> dict:
 
 def fig_ordered_fraction(data, out):
     """The fraction of realisations that end ordered (analysis.order.ordered) against
-    delta N / N, one curve per protocol and relaxation path (minimiser, removal steps)."""
+    delta N / N: one panel per protocol, one curve per relaxation path (minimiser, removal
+    steps), each path shifted a little along delta N / N so that the error bars stay apart;
+    ticks at the labels' delta N / N."""
+    from matplotlib.ticker import FixedLocator, NullLocator
+
     table = ordered_fraction_table(data)
     if not table:
         raise KeyError("the store holds no configuration of protocols (i) or (ii)")
-    fig, ax = figure()
-    a = ax[0, 0]
     names = {"vacancies": "(i)", "bidisperse": "(ii)"}
-    for (kind, path), row in sorted(table.items()):
-        x = np.array([v[0] for v in row.values()])
-        k = np.array([v[1] for v in row.values()], float)
-        n = np.array([v[2] for v in row.values()], float)
-        frac = k / n
-        # binomial standard error, with the (k + 1) / (n + 2) estimate keeping it > 0
-        p = (k + 1) / (n + 2)
-        a.errorbar(
-            x,
-            frac,
-            yerr=np.sqrt(p * (1 - p) / n),
-            fmt="-o",
-            ms=3,
-            capsize=2,
-            label=f"{names[kind]} {path} (n = {int(n.min())}-{int(n.max())})",
-        )
-    a.set_xscale("log")
-    a.set_ylim(-0.05, 1.05)
-    a.set_xlabel(r"$\delta N / N$")
-    a.set_ylabel("ordered fraction of realisations")
-    a.set_title("ordered: crystal-like fraction >= 0.5")
-    a.legend()
+    kinds = [k for k in names if any(kind == k for kind, _ in table)]
+    fig, ax = figure(ncols=len(kinds))
+    paths = sorted({path for _, path in table})
+    for col, kind in enumerate(kinds):
+        a = ax[0, col]
+        ticks = {}
+        for path in paths:
+            row = table.get((kind, path))
+            if not row:
+                continue
+            ticks.update({v[0]: lab for lab, v in row.items()})
+            x = np.array([v[0] for v in row.values()])
+            k = np.array([v[1] for v in row.values()], float)
+            n = np.array([v[2] for v in row.values()], float)
+            # binomial standard error, with the (k + 1) / (n + 2) estimate keeping it > 0
+            p = (k + 1) / (n + 2)
+            shift = 1.0 + 0.015 * (paths.index(path) - (len(paths) - 1) / 2)
+            a.errorbar(
+                x * shift,
+                k / n,
+                yerr=np.sqrt(p * (1 - p) / n),
+                fmt="-o",
+                ms=3,
+                capsize=2,
+                label=f"{path} (n = {int(n.min())}-{int(n.max())})",
+            )
+        a.set_xscale("log")
+        a.xaxis.set_major_locator(FixedLocator(sorted(ticks)))
+        a.xaxis.set_minor_locator(NullLocator())
+        a.set_xticklabels([f"{x:g}\n{ticks[x]}" for x in sorted(ticks)], fontsize="small")
+        a.set_ylim(-0.05, 1.05)
+        a.set_xlabel(r"$\delta N / N$")
+        a.set_ylabel("ordered fraction (crystal-like >= 0.5)")
+        a.set_title(f"protocol {names[kind]}")
+        a.legend(fontsize="small")
     return save(fig, out, "fig_ordered_fraction")
