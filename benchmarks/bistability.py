@@ -1,0 +1,226 @@
+"""The bistability study (scale "paths" of forcehet.study.plan): cost per relaxation path, the
+runs themselves, and the tables of docs/bistability.md, all through the store.
+
+Usage (PYTHONPATH=python, from the repository root):
+
+  python3 benchmarks/bistability.py cost  --store DIR/study.h5 [--labels C8 C11 C12]
+      one job per path (protocol (i), seed 0) of the given labels, timed (process and wall
+      seconds), written to the store like `forcehet reproduce --scale paths` writes it and
+      to benchmarks/out/bistability_cost.json.
+  python3 benchmarks/bistability.py run   --store DIR/study.h5 [--only PREFIX ...]
+      the jobs of the "paths" scale the store does not hold, in the plan's priority order,
+      serially (one core); SIGTERM or Ctrl-C stops it keeping every stored record.
+  python3 benchmarks/bistability.py table --store DIR/study.h5 [--md docs/bistability.md]
+      the ordered count per protocol, label and path, and each state's mean and spread of
+      delta z and of the collinear fraction; the figure fig_ordered_fraction from the store.
+
+The classification is forcehet.analysis.order.ordered (crystal-like fraction >= 0.5).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+from forcehet.analysis.order import ordered
+from forcehet.store.results import Store
+from forcehet.study.jobs import run_job
+from forcehet.study.plan import PATH_PROTOCOLS, PATHS, PATHS_SCALE, path_job
+
+OUT = Path(__file__).resolve().parent / "out"
+
+
+def _write(store: Store, rec: dict) -> None:
+    store.write(
+        rec["key"],
+        packing=rec["packing"],
+        contacts=rec["contacts"],
+        observables=rec["observables"],
+        relaxation=rec["relaxation"],
+        metadata={**rec["metadata"], "scale": PATHS_SCALE.name},
+    )
+
+
+def cost(store_path: Path, labels, paths, proto: str, seed: int) -> list:
+    """Time one job per (label, path); store it; return one row per job."""
+    from forcehet.study.sweep import run_pinned
+
+    rows = []
+    with Store(store_path, mode="a") as store:
+        for label in labels:
+            for path in paths:
+                job = path_job(PATHS_SCALE, proto, path, label, seed)
+                if job.key in store:
+                    print(f"{job.key} already stored, skipped", flush=True)
+                    continue
+                t0, c0 = time.perf_counter(), time.process_time()
+                rec = run_pinned(run_job, job)
+                wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+                _write(store, rec)
+                obs, rel = rec["observables"], rec["relaxation"]
+                row = dict(
+                    key=job.key,
+                    cpu_seconds=cpu,
+                    wall_seconds=wall,
+                    n=int(rec["packing"].n),
+                    steps=int(rel.get("steps", -1)),
+                    converged=bool(rel.get("converged", False)),
+                    stopped_by=str(rel.get("stopped_by", "")),
+                    delta_z=float(obs["delta_z"]),
+                    collinear_fraction=float(obs["collinear_fraction"]),
+                    crystalline_fraction=float(obs["crystalline_fraction"]),
+                    ordered=bool(ordered(obs)),
+                )
+                rows.append(row)
+                print(json.dumps(row), flush=True)
+    return rows
+
+
+def run(store_path: Path, only) -> int:
+    """The paths scale's missing jobs, serially, in priority order."""
+    from forcehet.study.reproduce import compute
+    from forcehet.study.sweep import raise_on_sigterm
+
+    with raise_on_sigterm():
+        return compute(store_path, PATHS_SCALE.name, workers=1, quiet=True, only=only)
+
+
+def _path_of(key: str) -> tuple:
+    """(protocol, path, label, seed) of a key "paths/<proto>/<path>/<label>/seed<k>"."""
+    _, proto, path, label, seed = key.split("/")
+    return proto, path, label, int(seed.removeprefix("seed"))
+
+
+def collect(store: Store) -> dict:
+    """(protocol, path, label) -> list of (seed, ordered, delta z, collinear fraction,
+    crystal-like fraction, converged, wall seconds)."""
+    out = {}
+    for key in store.keys("paths/"):
+        proto, path, label, seed = _path_of(key)
+        rec = store.read(key)
+        o = rec.observables
+        out.setdefault((proto, path, label), []).append(
+            (
+                seed,
+                bool(ordered(o)),
+                float(o["delta_z"]),
+                float(o["collinear_fraction"]),
+                float(o["crystalline_fraction"]),
+                bool(rec.relaxation.get("converged", False)),
+                float(rec.metadata.get("wall_time", np.nan)),
+            )
+        )
+    return {k: sorted(v) for k, v in out.items()}
+
+
+def _stat(values) -> str:
+    v = np.asarray(values, float)
+    if v.size == 0:
+        return "-"
+    if v.size == 1:
+        return f"{v[0]:.3g}"
+    return f"{v.mean():.3g} ± {v.std(ddof=1):.2g}"
+
+
+def _range(values) -> str:
+    v = np.asarray(values, float)
+    return "-" if v.size == 0 else f"{v.min():.3g}-{v.max():.3g}"
+
+
+def markdown(table: dict) -> str:
+    """The tables of docs/bistability.md: per protocol, one row per label and path."""
+    from forcehet.protocols.labels import LABELS
+
+    lines = []
+    for proto in PATH_PROTOCOLS:
+        keys = [k for k in table if k[0] == proto]
+        if not keys:
+            continue
+        lines += [
+            f"### Protocol ({proto})",
+            "",
+            "| label | path | ordered / n | seeds ordered | delta z ordered | delta z amorphous "
+            "| collinear ordered | collinear amorphous | crystal-like range | not converged |",
+            "|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        for label in sorted({k[2] for k in keys}, key=lambda lab: LABELS[lab]):
+            for path in PATHS:
+                rows = table.get((proto, path, label))
+                if not rows:
+                    continue
+                ords = [r for r in rows if r[1]]
+                amor = [r for r in rows if not r[1]]
+                bad = [r[0] for r in rows if not r[5]]
+                lines.append(
+                    f"| {label} | {path} | {len(ords)} / {len(rows)} "
+                    f"| {','.join(str(r[0]) for r in ords) or '-'} "
+                    f"| {_stat([r[2] for r in ords])} | {_stat([r[2] for r in amor])} "
+                    f"| {_stat([r[3] for r in ords])} | {_stat([r[3] for r in amor])} "
+                    f"| {_range([r[4] for r in rows])} "
+                    f"| {','.join(map(str, bad)) or '-'} |"
+                )
+        lines.append("")
+    return "\n".join(lines)
+
+
+def cost_table(table: dict) -> str:
+    """Mean stored wall seconds per job, per protocol, path and label."""
+    lines = ["| protocol | path | " + " | ".join(PATHS_SCALE.labels) + " |"]
+    lines.append("|---|---|" + "---|" * len(PATHS_SCALE.labels))
+    for proto in PATH_PROTOCOLS:
+        for path in PATHS:
+            cells = []
+            for label in PATHS_SCALE.labels:
+                rows = table.get((proto, path, label), [])
+                cells.append(f"{np.mean([r[6] for r in rows]):.0f}" if rows else "-")
+            if any(c != "-" for c in cells):
+                lines.append(f"| ({proto}) | {path} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def draw(store_path: Path, out: Path) -> list:
+    from forcehet.figures import StudyData, fig_ordered_fraction
+    from forcehet.figures.style import style
+
+    with Store(store_path, mode="r") as store, style():
+        return fig_ordered_fraction(StudyData(store), out)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("command", choices=("cost", "run", "table"))
+    ap.add_argument("--store", required=True, type=Path)
+    ap.add_argument("--labels", nargs="+", default=["C8", "C11", "C12"])
+    ap.add_argument("--paths", nargs="+", default=list(PATHS), choices=list(PATHS))
+    ap.add_argument("--proto", default="i", choices=list(PATH_PROTOCOLS))
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--only", nargs="+", default=None, help="key prefixes (run)")
+    ap.add_argument("--figures", type=Path, default=None, help="folder for the figure (table)")
+    args = ap.parse_args()
+    if args.command == "cost":
+        rows = cost(args.store, args.labels, args.paths, args.proto, args.seed)
+        OUT.mkdir(exist_ok=True)
+        path = OUT / "bistability_cost.json"
+        old = json.loads(path.read_text())["rows"] if path.exists() else []
+        meta = dict(host=platform.node(), cpus=os.cpu_count(), load=os.getloadavg())
+        path.write_text(json.dumps({"meta": meta, "rows": old + rows}, indent=1))
+    elif args.command == "run":
+        n = run(args.store, args.only)
+        print(f"{n} configurations computed")
+    else:
+        with Store(args.store, mode="r") as store:
+            table = collect(store)
+        print(markdown(table))
+        print(cost_table(table))
+        if args.figures is not None:
+            print(draw(args.store, args.figures))
+
+
+if __name__ == "__main__":
+    main()
