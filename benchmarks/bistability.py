@@ -169,6 +169,24 @@ def markdown(table: dict) -> str:
     return "\n".join(lines)
 
 
+def summary(table: dict) -> str:
+    """Ordered realisations / realisations: one row per protocol and label, one column per
+    path."""
+    from forcehet.protocols.labels import LABELS
+
+    lines = ["| protocol | label | delta N / N | " + " | ".join(PATHS) + " |"]
+    lines.append("|---|---|---|" + "---|" * len(PATHS))
+    for proto in PATH_PROTOCOLS:
+        labels = sorted({k[2] for k in table if k[0] == proto}, key=lambda lab: LABELS[lab])
+        for label in labels:
+            cells = []
+            for path in PATHS:
+                rows = table.get((proto, path, label), [])
+                cells.append(f"{sum(r[1] for r in rows)}/{len(rows)}" if rows else "-")
+            lines.append(f"| ({proto}) | {label} | {LABELS[label]} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def cost_table(table: dict) -> str:
     """Mean stored wall seconds per job, per protocol, path and label."""
     lines = ["| protocol | path | " + " | ".join(PATHS_SCALE.labels) + " |"]
@@ -216,6 +234,7 @@ def main():
     else:
         with Store(args.store, mode="r") as store:
             table = collect(store)
+        print(summary(table), end="\n\n")
         print(markdown(table))
         print(cost_table(table))
         if args.figures is not None:
