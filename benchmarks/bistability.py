@@ -187,6 +187,34 @@ def summary(table: dict) -> str:
     return "\n".join(lines)
 
 
+def compare(table: dict, reference: str = "cg") -> str:
+    """Each path against the reference path, per protocol and label where the ordered
+    fractions are not all 0 or all 1: Fisher's exact test (two-sided) of the two ordered
+    counts, and on the seeds both paths ran, how many end in the same state."""
+    from scipy.stats import fisher_exact
+
+    lines = ["| protocol | label | path | ordered / n | cg ordered / n | Fisher p | same state |"]
+    lines.append("|---|---|---|---|---|---|---|")
+    for (proto, path, label), rows in sorted(table.items()):
+        ref = table.get((proto, reference, label))
+        if path == reference or not ref:
+            continue
+        states = [r[1] for r in rows] + [r[1] for r in ref]
+        if all(states) or not any(states):
+            continue
+        k, n = sum(r[1] for r in rows), len(rows)
+        kr, nr = sum(r[1] for r in ref), len(ref)
+        p = fisher_exact([[k, n - k], [kr, nr - kr]])[1]
+        mine, theirs = {r[0]: r[1] for r in rows}, {r[0]: r[1] for r in ref}
+        common = sorted(set(mine) & set(theirs))
+        same = sum(mine[s] == theirs[s] for s in common)
+        lines.append(
+            f"| ({proto}) | {label} | {path} | {k}/{n} | {kr}/{nr} | {p:.2f} "
+            f"| {same} of {len(common)} |"
+        )
+    return "\n".join(lines)
+
+
 def cost_table(table: dict) -> str:
     """Mean stored wall seconds per job, per protocol, path and label."""
     lines = ["| protocol | path | " + " | ".join(PATHS_SCALE.labels) + " |"]
@@ -236,6 +264,7 @@ def main():
             table = collect(store)
         print(summary(table), end="\n\n")
         print(markdown(table))
+        print(compare(table), end="\n\n")
         print(cost_table(table))
         if args.figures is not None:
             print(draw(args.store, args.figures))
