@@ -231,7 +231,7 @@ def fig_ordered_fraction(data, out):
     """The fraction of realisations that end ordered (analysis.order.ordered) against
     delta N / N: one panel per protocol, one curve per relaxation path (minimiser, removal
     steps), each path shifted a little along delta N / N so that the error bars stay apart;
-    ticks at the labels' delta N / N."""
+    ticks at the labels' delta N / N. Ordered: crystal-like fraction >= 0.5."""
     from matplotlib.ticker import FixedLocator, NullLocator
 
     table = ordered_fraction_table(data)
@@ -270,7 +270,7 @@ def fig_ordered_fraction(data, out):
         a.set_xticklabels([f"{x:g}\n{ticks[x]}" for x in sorted(ticks)], fontsize="small")
         a.set_ylim(-0.05, 1.05)
         a.set_xlabel(r"$\delta N / N$")
-        a.set_ylabel("ordered fraction (crystal-like >= 0.5)")
+        a.set_ylabel("ordered fraction")
         a.set_title(f"protocol {names[kind]}")
         a.legend(fontsize="small")
     return save(fig, out, "fig_ordered_fraction")
