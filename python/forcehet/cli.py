@@ -35,13 +35,6 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {' '.join(message.split())} (see --help)\n")
 
 
-#: What each scale of `reproduce` is for (the --scale help).
-SCALE_HELP = {
-    "tiny": "seconds; N = 108, for tests and smoke runs, not the study's physics",
-    "quick": "minutes; N = 2048, every figure with the study's trends",
-    "paper": "hours to days; the study's sizes and ensembles",
-}
-
 #: Parameters of `run` (command-line option or scene key) and the Python types they take.
 _RUN_TYPES = {
     "cells": (int, list),
@@ -118,11 +111,11 @@ def _check_scheduler(address: str) -> None:
 
 
 def _cmd_reproduce(args) -> int:
-    from forcehet.study.plan import SCALES
+    from forcehet.study.plan import ALL_SCALES
     from forcehet.study.reproduce import reproduce
 
-    if args.scale not in SCALES:
-        raise UsageError(f"--scale must be one of {list(SCALES)}, got {args.scale!r}")
+    if args.scale not in ALL_SCALES:
+        raise UsageError(f"--scale must be one of {list(ALL_SCALES)}, got {args.scale!r}")
     if args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
     if args.estimate:
@@ -347,7 +340,7 @@ def build_parser() -> argparse.ArgumentParser:
         parser.add_argument("--verbose", action="store_true", default=default, help="debug logging")
     sub = ap.add_subparsers(dest="command", required=True)
 
-    from forcehet.study.plan import SCALES
+    from forcehet.study.plan import ALL_SCALES, DESCRIPTIONS
 
     r = sub.add_parser(
         "reproduce",
@@ -358,9 +351,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--scale",
         default="quick",
-        choices=SCALES,
+        choices=ALL_SCALES,
         help="how big (default: quick):\n"
-        + "\n".join(f"  {name}: {SCALE_HELP[name]}" for name in SCALES),
+        + "\n".join(f"  {name}: {DESCRIPTIONS[name]}" for name in ALL_SCALES),
     )
     r.add_argument("--out", default="results", help="output folder (default: results)")
     r.add_argument(
