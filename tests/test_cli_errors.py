@@ -11,8 +11,9 @@ from pathlib import Path
 
 import pytest
 
-from forcehet.cli import SCALE_HELP, build_parser
+from forcehet.cli import build_parser
 from forcehet.store import Store
+from forcehet.study.plan import DESCRIPTIONS as SCALE_HELP
 from forcehet.system.lattice import fcc
 
 PYTHON_DIR = str(Path(__file__).resolve().parents[1] / "python")
