@@ -11,6 +11,7 @@
 #include "forcehet/lbfgs.hpp"
 #include "forcehet/minimize.hpp"
 #include "forcehet/neighbors.hpp"
+#include "forcehet/newton.hpp"
 #include "progress.hpp"
 
 namespace forcehet::bind {
@@ -88,22 +89,41 @@ py::dict result_dict(const MinimizeResult& res, DoubleArray positions) {
   return out;
 }
 
+py::dict newton_stats(const NewtonStats& s) {
+  py::dict d;
+  d["descent_steps"] = s.descent_steps;
+  d["newton_steps"] = s.newton_steps;
+  d["factorizations"] = s.factorizations;
+  d["failed_factorizations"] = s.failed_factorizations;
+  d["analyses"] = s.analyses;
+  d["cg_iterations"] = s.cg_iterations;
+  d["fallbacks"] = s.fallbacks;
+  d["backtracks"] = s.backtracks;
+  d["hessian_seconds"] = s.hessian_seconds;
+  d["factor_seconds"] = s.factor_seconds;
+  d["solve_seconds"] = s.solve_seconds;
+  d["factorization"] = s.factorization;
+  return d;
+}
+
 py::dict minimize(const DoubleArray& positions, const DoubleArray& radii, const DoubleArray& box,
                   std::array<bool, 3> periodic, const std::string& method,
                   const std::string& potential, double k, const StopCriteria& stop, double skin,
                   const FireParams& fire, const CgParams& cg, const py::object& progress,
-                  const LbfgsParams& lbfgs) {
+                  const LbfgsParams& lbfgs, const NewtonParams& newton) {
   const auto x0 = positions_view(positions, "positions");
   const auto r = vector_view(radii, x0.rows(), "radii", true);
   const Box b = make_box(box, periodic);
   const PotentialKind kind = potential_kind(potential);
   check_stiffness(k);
-  if (method != "fire" && method != "cg" && method != "lbfgs")
-    throw InvalidArgument("method must be 'fire', 'cg' or 'lbfgs', got '" + method + "'");
+  if (method != "fire" && method != "cg" && method != "lbfgs" && method != "newton")
+    throw InvalidArgument("method must be 'fire', 'cg', 'lbfgs' or 'newton', got '" + method +
+                          "'");
   stop.validate();
   fire.validate();
   cg.validate();
   lbfgs.validate();
+  newton.validate();
   if (!(std::isfinite(skin) && skin >= 0.0)) throw InvalidArgument("skin must be >= 0");
   // The result is a new array (the input stays as it was); the minimiser works on it in place.
   DoubleArray out({static_cast<py::ssize_t>(x0.rows()), py::ssize_t{3}});
@@ -111,16 +131,20 @@ py::dict minimize(const DoubleArray& positions, const DoubleArray& radii, const 
   x = x0;
   const RunHooks hooks = run_hooks(progress);
   MinimizeResult res;
+  NewtonStats stats;
   {
     py::gil_scoped_release release;
     res = with_potential(kind, k, [&](const auto& pot) {
       ForceField ff(pot, Eigen::VectorXd(r), b, skin);
       if (method == "lbfgs") return minimize_lbfgs(ff, x, stop, lbfgs, hooks);
+      if (method == "newton") return minimize_newton(ff, x, stop, fire, lbfgs, newton, hooks, &stats);
       return method == "fire" ? minimize_fire(ff, x, stop, fire, hooks)
                               : minimize_cg(ff, x, stop, cg, hooks);
     });
   }
-  return result_dict(res, out);
+  py::dict result = result_dict(res, out);
+  if (method == "newton") result["newton"] = newton_stats(stats);
+  return result;
 }
 
 #ifdef FORCEHET_BENCHMARK_TIMERS
@@ -209,6 +233,18 @@ void bind_engine(py::module_& m) {
       .def_readwrite("initial_step", &LbfgsParams::initial_step)
       .def_readwrite("energy_slack", &LbfgsParams::energy_slack)
       .def_readwrite("max_backtracks", &LbfgsParams::max_backtracks);
+  py::class_<NewtonParams>(m, "NewtonParams",
+                           "Descent-then-Newton parameters (see newton.hpp).")
+      .def(py::init<>())
+      .def_readwrite("descent", &NewtonParams::descent)
+      .def_readwrite("switch_ftol", &NewtonParams::switch_ftol)
+      .def_readwrite("shift", &NewtonParams::shift)
+      .def_readwrite("max_shift", &NewtonParams::max_shift)
+      .def_readwrite("max_move", &NewtonParams::max_move)
+      .def_readwrite("max_backtracks", &NewtonParams::max_backtracks)
+      .def_readwrite("solve_tol", &NewtonParams::solve_tol)
+      .def_readwrite("max_cg", &NewtonParams::max_cg)
+      .def_readwrite("descent_steps", &NewtonParams::descent_steps);
 
   m.def("evaluate", &evaluate, py::arg("positions").noconvert(), py::arg("radii").noconvert(),
         py::arg("box").noconvert(), py::arg("periodic"), py::arg("potential") = "harmonic",
@@ -228,6 +264,7 @@ void bind_engine(py::module_& m) {
         py::arg("box").noconvert(), py::arg("periodic"), py::arg("method"), py::arg("potential"),
         py::arg("k"), py::arg("stop"), py::arg("skin"), py::arg("fire"), py::arg("cg"),
         py::arg("progress") = py::none(), py::arg_v("lbfgs", LbfgsParams(), "LbfgsParams()"),
+        py::arg_v("newton", NewtonParams(), "NewtonParams()"),
         "Minimise the energy in one call (GIL released). Returns a dict with new positions.");
 }
 

@@ -1,5 +1,6 @@
-"""Energy minimisation: FIRE 2.0, Polak-Ribiere conjugate gradient and L-BFGS, each one call into
-the core that runs to convergence with the GIL released.
+"""Energy minimisation: FIRE 2.0, Polak-Ribiere conjugate gradient, L-BFGS and FIRE-then-Newton
+(the exact sparse Hessian, for packings near jamming), each one call into the core that runs to
+convergence with the GIL released.
 
 Stopping rule: max_i |F_i| <= ftol <F>, with <F> the mean contact force of the current
 configuration (scale free), or max_i |F_i| <= force_tol when an absolute force_tol > 0 is
@@ -24,7 +25,7 @@ from forcehet.relax.result import (
 from forcehet.system.model import Model, as_model
 from forcehet.system.packing import Packing
 
-METHODS = ("fire", "cg", "lbfgs", "md")
+METHODS = ("fire", "cg", "lbfgs", "newton", "md")
 
 
 def minimize(
@@ -38,6 +39,7 @@ def minimize(
     fire=None,
     cg=None,
     lbfgs=None,
+    newton=None,
     progress=None,
     progress_every: int = 1000,
     **md_options,
@@ -47,16 +49,22 @@ def minimize(
     Args:
         p: the packing to relax (not modified).
         method: "fire" (FIRE 2.0), "cg" (Polak-Ribiere conjugate gradient), "lbfgs"
-            (limited-memory BFGS, cpp/include/forcehet/lbfgs.hpp) or "md"
-            (quenched, damped molecular dynamics; see forcehet.relax.quench).
+            (limited-memory BFGS, cpp/include/forcehet/lbfgs.hpp), "newton" (FIRE until
+            max |F| <= switch_ftol <F>, then Newton steps on the exact sparse Hessian,
+            cpp/include/forcehet/newton.hpp) or "md" (quenched, damped molecular dynamics;
+            see forcehet.relax.quench).
         ftol: relative force tolerance in (0, 1): stop at max_i |F_i| <= ftol <F>.
         max_steps: iteration limit in [1, 2^62]; reaching it warns ConvergenceWarning.
         model: the Model (potential, k, skin); None: the study's harmonic spheres. Gravity
             and a base are MD terms: only method "md" accepts them.
         force_tol: absolute force tolerance (the forces' units); when > 0 it replaces the
             relative test.
-        fire, cg, lbfgs: parameter overrides (dict or _core.FireParams / _core.CgParams /
-            _core.LbfgsParams); FIRE's times are in units of sqrt(m / k).
+        fire, cg, lbfgs, newton: parameter overrides (dict or _core.FireParams /
+            _core.CgParams / _core.LbfgsParams / _core.NewtonParams); FIRE's times are in units
+            of sqrt(m / k); "newton" runs L-BFGS (with `lbfgs`; or FIRE with `fire` when
+            newton={"descent": "fire"}) before its Newton steps. A "newton"
+            result's extra holds the Newton phase's counts (factorizations, cg_iterations,
+            descent_steps, newton_steps, fallbacks ...) and processor seconds.
         progress: True (log records), or a callable(dict) called every progress_every
             steps that returns None or a bool; False stops the run (the result then says
             "interrupted"). Ctrl-C or SIGTERM stop a run with or without one.
@@ -89,6 +97,7 @@ def minimize(
     fp = core_params(_core.FireParams, fire, "fire")
     cp = core_params(_core.CgParams, cg, "cg")
     lp = core_params(_core.LbfgsParams, lbfgs, "lbfgs")
+    np_ = core_params(_core.NewtonParams, newton, "newton")
     t0 = time.perf_counter()
     raw = _core.minimize(
         p.positions,
@@ -104,8 +113,10 @@ def minimize(
         cp,
         progress_callback(progress, method),
         lp,
+        np_,
     )
     extra = {"python_wall_time": time.perf_counter() - t0}
+    extra.update(raw.get("newton", {}))
     return make_result(
         p,
         raw,
