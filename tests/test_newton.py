@@ -28,7 +28,9 @@ def test_same_minimum_as_cg_on_a_small_jammed_packing():
     cg = fh.minimize(start, method="cg", ftol=1e-13)
     newton = fh.minimize(start, method="newton", ftol=1e-13)
     _same_minimum(newton, cg)
-    assert newton.extra["newton_steps"] >= 1 and newton.extra["factorizations"] >= 1
+    # Quadratic convergence from 1e-4 to 1e-13 needs a handful of steps with the exact
+    # Hessian (hundreds with a wrong tension term).
+    assert 1 <= newton.extra["newton_steps"] <= 8 and newton.extra["factorizations"] >= 1
     assert newton.pressure == pytest.approx(cg.pressure, rel=1e-9)
 
 
@@ -36,7 +38,7 @@ def test_same_minimum_as_cg_on_a_crystal_with_vacancies():
     cg = vacancies(3, 0.05, seed=2, method="cg", ftol=1e-13).minimization
     newton = vacancies(3, 0.05, seed=2, method="newton", ftol=1e-13).minimization
     _same_minimum(newton, cg)
-    assert newton.extra["newton_steps"] >= 1
+    assert 1 <= newton.extra["newton_steps"] <= 8
 
 
 def test_converges_near_jamming_with_fewer_evaluations_than_lbfgs():
@@ -45,7 +47,7 @@ def test_converges_near_jamming_with_fewer_evaluations_than_lbfgs():
     newton = fh.minimize(p, method="newton")
     assert newton.converged and newton.stopped_by == "force"
     assert newton.max_force <= 1e-10 * newton.mean_contact_force
-    assert newton.extra["newton_steps"] >= 1
+    assert 1 <= newton.extra["newton_steps"] <= 12
     assert newton.evaluations < lbfgs.evaluations
     # The same start, the same descent up to the switch: the same minimum here.
     assert newton.energy == pytest.approx(lbfgs.energy, rel=1e-12)

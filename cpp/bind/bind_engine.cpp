@@ -117,8 +117,7 @@ py::dict minimize(const DoubleArray& positions, const DoubleArray& radii, const 
   const PotentialKind kind = potential_kind(potential);
   check_stiffness(k);
   if (method != "fire" && method != "cg" && method != "lbfgs" && method != "newton")
-    throw InvalidArgument("method must be 'fire', 'cg', 'lbfgs' or 'newton', got '" + method +
-                          "'");
+    throw InvalidArgument("method must be 'fire', 'cg', 'lbfgs' or 'newton', got '" + method + "'");
   stop.validate();
   fire.validate();
   cg.validate();
@@ -137,7 +136,8 @@ py::dict minimize(const DoubleArray& positions, const DoubleArray& radii, const 
     res = with_potential(kind, k, [&](const auto& pot) {
       ForceField ff(pot, Eigen::VectorXd(r), b, skin);
       if (method == "lbfgs") return minimize_lbfgs(ff, x, stop, lbfgs, hooks);
-      if (method == "newton") return minimize_newton(ff, x, stop, fire, lbfgs, newton, hooks, &stats);
+      if (method == "newton")
+        return minimize_newton(ff, x, stop, fire, lbfgs, newton, hooks, &stats);
       return method == "fire" ? minimize_fire(ff, x, stop, fire, hooks)
                               : minimize_cg(ff, x, stop, cg, hooks);
     });
@@ -233,8 +233,7 @@ void bind_engine(py::module_& m) {
       .def_readwrite("initial_step", &LbfgsParams::initial_step)
       .def_readwrite("energy_slack", &LbfgsParams::energy_slack)
       .def_readwrite("max_backtracks", &LbfgsParams::max_backtracks);
-  py::class_<NewtonParams>(m, "NewtonParams",
-                           "Descent-then-Newton parameters (see newton.hpp).")
+  py::class_<NewtonParams>(m, "NewtonParams", "Descent-then-Newton parameters (see newton.hpp).")
       .def(py::init<>())
       .def_readwrite("descent", &NewtonParams::descent)
       .def_readwrite("switch_ftol", &NewtonParams::switch_ftol)

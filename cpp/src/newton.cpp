@@ -14,7 +14,7 @@ namespace forcehet {
 // docs/performance.md), one ordering tried.
 using NewtonSolver = Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower>;
 #else
-using NewtonSolver = Eigen::SimplicialLLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>>;
+using NewtonSolver = Eigen::SimplicialLLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int> >;
 #endif
 
 struct SpdFactor::Impl {

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['CgParams', 'FireParams', 'InvalidArgument', 'LbfgsParams', 'MdParams', 'NumericalError', 'StopCriteria', 'blas_vendor', 'contact_angle_histogram', 'contacts', 'coordination', 'evaluate', 'have_cholmod', 'hessian', 'lowest_modes_csr', 'md_run', 'md_stability_limit', 'minimize', 'neighbor_pairs', 'pair_distance_histogram', 'particle_stress', 'potentials', 'rattlers', 'scene_evaluate']
+__all__: list[str] = ['CgParams', 'FireParams', 'InvalidArgument', 'LbfgsParams', 'MdParams', 'NewtonParams', 'NumericalError', 'StopCriteria', 'blas_vendor', 'contact_angle_histogram', 'contacts', 'coordination', 'evaluate', 'have_cholmod', 'hessian', 'lowest_modes_csr', 'md_run', 'md_stability_limit', 'minimize', 'neighbor_pairs', 'pair_distance_histogram', 'particle_stress', 'potentials', 'rattlers', 'scene_evaluate']
 class InvalidArgument(ValueError):
     pass
 class NumericalError(RuntimeError):
@@ -174,6 +174,61 @@ class LbfgsParams:
     @memory.setter
     def memory(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
+class NewtonParams:
+    """
+    Descent-then-Newton parameters (see newton.hpp).
+    """
+    descent: str
+    def __init__(self) -> None:
+        ...
+    @property
+    def descent_steps(self) -> int:
+        ...
+    @descent_steps.setter
+    def descent_steps(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_backtracks(self) -> int:
+        ...
+    @max_backtracks.setter
+    def max_backtracks(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_cg(self) -> int:
+        ...
+    @max_cg.setter
+    def max_cg(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_move(self) -> float:
+        ...
+    @max_move.setter
+    def max_move(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_shift(self) -> float:
+        ...
+    @max_shift.setter
+    def max_shift(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def shift(self) -> float:
+        ...
+    @shift.setter
+    def shift(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def solve_tol(self) -> float:
+        ...
+    @solve_tol.setter
+    def solve_tol(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def switch_ftol(self) -> float:
+        ...
+    @switch_ftol.setter
+    def switch_ftol(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class MdParams:
     """
     Molecular-dynamics parameters (see integrate.hpp).
@@ -277,7 +332,7 @@ def md_stability_limit(potential: str, k: typing.SupportsFloat | typing.Supports
     """
     dt_limit = 2 / sqrt(2 kappa z_max), kappa the contact stiffness, z_max = 12.
     """
-def minimize(positions: numpy.typing.NDArray[numpy.float64], radii: numpy.typing.NDArray[numpy.float64], box: numpy.typing.NDArray[numpy.float64], periodic: typing.Annotated[collections.abc.Sequence[bool], "FixedSize(3)"], method: str, potential: str, k: typing.SupportsFloat | typing.SupportsIndex, stop: StopCriteria, skin: typing.SupportsFloat | typing.SupportsIndex, fire: FireParams, cg: CgParams, progress: typing.Any = None, lbfgs: LbfgsParams = ...) -> dict:
+def minimize(positions: numpy.typing.NDArray[numpy.float64], radii: numpy.typing.NDArray[numpy.float64], box: numpy.typing.NDArray[numpy.float64], periodic: typing.Annotated[collections.abc.Sequence[bool], "FixedSize(3)"], method: str, potential: str, k: typing.SupportsFloat | typing.SupportsIndex, stop: StopCriteria, skin: typing.SupportsFloat | typing.SupportsIndex, fire: FireParams, cg: CgParams, progress: typing.Any = None, lbfgs: LbfgsParams = ..., newton: NewtonParams = ...) -> dict:
     """
     Minimise the energy in one call (GIL released). Returns a dict with new positions.
     """

@@ -24,7 +24,9 @@
 // CG meets non-positive curvature, or when the step has to be cut back, and shrinks tenfold
 // after a full step (Levenberg-Marquardt). When mu would exceed max_shift * mean(diag H)
 // (the packing is not near a minimum) or the line search fails, the method falls back to the
-// descent until the switch test holds again, with a ten times tighter threshold.
+// descent until the switch test holds again, with a ten times tighter threshold; the
+// descent resumes where it stood (L-BFGS keeps its memory, FIRE its velocities) when no
+// Newton step had been accepted, so that a failed attempt costs only its factorisations.
 //
 // Acceptance: x + a d with a = 1, 1/2, ... (max_backtracks halvings) is accepted when the
 // energy does not rise by more than the round-off slack of lbfgs.hpp (the force test decides
@@ -79,13 +81,13 @@ struct NewtonParams {
             "newton: descent must be 'lbfgs' or 'fire', got '" + descent + "'");
     require(std::isfinite(switch_ftol) && switch_ftol > 0.0 && switch_ftol < 1.0,
             "newton: switch_ftol must be in (0, 1)");
-    require(std::isfinite(shift) && shift > 0.0 && shift < 1.0,
-            "newton: shift must be in (0, 1)");
+    require(std::isfinite(shift) && shift > 0.0 && shift < 1.0, "newton: shift must be in (0, 1)");
     require(std::isfinite(max_shift) && max_shift > shift && max_shift <= 1e3,
             "newton: max_shift must be in (shift, 1e3]");
     require(std::isfinite(max_move) && max_move > 0.0 && max_move <= 1.0,
             "newton: max_move must be in (0, 1] (units d0)");
-    require(max_backtracks >= 1 && max_backtracks <= 60, "newton: max_backtracks must be in [1, 60]");
+    require(max_backtracks >= 1 && max_backtracks <= 60,
+            "newton: max_backtracks must be in [1, 60]");
     require(std::isfinite(solve_tol) && solve_tol > 0.0 && solve_tol < 1.0,
             "newton: solve_tol must be in (0, 1)");
     require(max_cg >= 1, "newton: max_cg must be >= 1");
@@ -95,14 +97,14 @@ struct NewtonParams {
 
 /// What the Newton phase did, beside the driver's MinimizeResult.
 struct NewtonStats {
-  long descent_steps = 0;    ///< steps of the first-order descent (all its phases)
-  long newton_steps = 0;     ///< Newton steps accepted
-  long factorizations = 0;   ///< numeric factorisations of H + mu I (failed ones included)
+  long descent_steps = 0;          ///< steps of the first-order descent (all its phases)
+  long newton_steps = 0;           ///< Newton steps accepted
+  long factorizations = 0;         ///< numeric factorisations of H + mu I (failed ones included)
   long failed_factorizations = 0;  ///< of which H + mu I was not positive definite
-  long analyses = 0;         ///< symbolic analyses (ordering), one per new sparsity pattern
-  long cg_iterations = 0;    ///< preconditioned CG iterations (one solve with the factor each)
-  long fallbacks = 0;        ///< returns to the descent
-  long backtracks = 0;       ///< halvings of Newton steps
+  long analyses = 0;               ///< symbolic analyses (ordering), one per new sparsity pattern
+  long cg_iterations = 0;        ///< preconditioned CG iterations (one solve with the factor each)
+  long fallbacks = 0;            ///< returns to the descent
+  long backtracks = 0;           ///< halvings of Newton steps
   double hessian_seconds = 0.0;  ///< processor time: assembly
   double factor_seconds = 0.0;   ///< processor time: analysis and factorisation
   double solve_seconds = 0.0;    ///< processor time: CG with its solves
@@ -236,7 +238,7 @@ class NewtonMethod {
   void init(MinimizerState& s) { start_descent(s); }
 
   StepOutcome step(MinimizerState& s) {
-    if (!descending()) return newton_step(s);
+    if (!descending() || trial_) return newton_step(s);
     const StepOutcome o = fire_ ? fire_->step(s) : lbfgs_->step(s);
     ++stats_.descent_steps;
     ++descent_count_;
@@ -244,10 +246,11 @@ class NewtonMethod {
     const double mean_force = s.ev.totals ? s.ev.mean_contact_force() : s.mean_force;
     if (descent_count_ >= min_descent_ && s.fmax <= switch_ftol_ * mean_force &&
         !stop_.forces_converged(s.fmax, mean_force)) {
-      // To Newton: take the descent's positions and evaluate everything there.
+      // To Newton: take the descent's positions and evaluate everything there. The descent
+      // is kept until a Newton step is accepted, so that a first attempt that finds H
+      // indefinite costs its factorisations and nothing else.
       if (fire_) x_ = fire_->positions();
-      fire_.reset();
-      lbfgs_.reset();
+      trial_ = true;
       s.ev = ff_.compute(x_, f_);
       s.fmax = max_force(f_);
       return StepOutcome{true, false, nullptr};
@@ -284,13 +287,19 @@ class NewtonMethod {
   }
 
   /// Back to the descent, for at least descent_steps steps and until the switch test holds
-  /// with a ten times tighter threshold.
+  /// with a ten times tighter threshold: where it stood when no Newton step was accepted
+  /// (x_ and s still hold its point), else afresh from x_.
   StepOutcome fall_back(MinimizerState& s) {
     ++stats_.fallbacks;
     switch_ftol_ *= 0.1;
     min_descent_ = np_.descent_steps;
     mu_rel_ = np_.shift;
-    start_descent(s);
+    if (trial_) {
+      trial_ = false;
+      descent_count_ = 0;
+    } else {
+      start_descent(s);
+    }
     return StepOutcome{true, false, nullptr};
   }
 
@@ -357,9 +366,8 @@ class NewtonMethod {
     x0_ = x_;
     const double e_old = s.ev.energy;
     const double scale = std::max(ff_.box().length.maxCoeff(), x_.cwiseAbs().maxCoeff());
-    const double slack =
-        1e-12 * std::abs(e_old) + 4.0 * std::numeric_limits<double>::epsilon() * scale *
-                                      s.ev.force_sum;
+    const double slack = 1e-12 * std::abs(e_old) +
+                         4.0 * std::numeric_limits<double>::epsilon() * scale * s.ev.force_sum;
     double a = 1.0;
     for (long q = 0; q <= np_.max_backtracks; ++q) {
       x_ = x0_ + a * d_;
@@ -369,6 +377,11 @@ class NewtonMethod {
         s.ev = trial;
         s.fmax = max_force(f_);
         ++stats_.newton_steps;
+        if (trial_) {  // Newton has taken over: the descent's state is stale now
+          fire_.reset();
+          lbfgs_.reset();
+          trial_ = false;
+        }
         if (a == 1.0 && !capped)
           mu_rel_ = std::max(0.1 * mu_rel_, np_.shift);
         else
@@ -392,6 +405,7 @@ class NewtonMethod {
   std::optional<FireMethod<FF>> fire_;
   std::optional<LbfgsMethod<FF>> lbfgs_;
   long descent_count_ = 0, min_descent_ = 0;
+  bool trial_ = false;  // Newton is being tried with the descent kept aside
   double switch_ftol_ = 0.0;
   double mu_rel_ = 0.0;
   bool refactor_ = false;
