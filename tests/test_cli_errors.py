@@ -11,12 +11,13 @@ from pathlib import Path
 
 import pytest
 
+import forcehet
 from forcehet.cli import build_parser
 from forcehet.store import Store
 from forcehet.study.plan import DESCRIPTIONS as SCALE_HELP
 from forcehet.system.lattice import fcc
 
-PYTHON_DIR = str(Path(__file__).resolve().parents[1] / "python")
+PYTHON_DIR = str(Path(forcehet.__file__).resolve().parents[1])  # the forcehet under test
 
 
 def _env() -> dict:

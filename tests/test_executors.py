@@ -20,11 +20,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import forcehet
 from forcehet.system.packing import Packing
 
 pytest.importorskip("distributed")
 
-PYTHON_DIR = str(Path(__file__).resolve().parents[1] / "python")
+PYTHON_DIR = str(Path(forcehet.__file__).resolve().parents[1])  # the forcehet under test
 #: Jobs of the tiny plan: near-crystals with degenerate low modes (C1, C2), one with more
 #: vacancies, a bidisperse crystal and an amorphous packing.
 KEYS = ["i/C1/seed0", "i/C2/seed0", "i/C9/seed0", "ii/C6/seed0", "amorphous/A1/seed0"]

@@ -25,12 +25,13 @@ from pathlib import Path
 
 import pytest
 
+import forcehet
 from forcehet.store import Store, StoreError
 from forcehet.study.plan import jobs, scale
 
 psutil = pytest.importorskip("psutil")
 
-PYTHON_DIR = str(Path(__file__).resolve().parents[1] / "python")
+PYTHON_DIR = str(Path(forcehet.__file__).resolve().parents[1])  # the forcehet under test
 TOTAL = len(jobs(scale("tiny")))
 #: Seconds from the signal to the exit of the command that count as "within a few seconds".
 STOP_WITHIN = 5.0

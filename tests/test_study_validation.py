@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+import forcehet
 from forcehet.study.validation import VERDICTS, write_report
 
 CLAIMS = (
@@ -77,7 +78,7 @@ def test_importing_the_figures_leaves_the_backend_alone():
         "import matplotlib; matplotlib.use('svg'); import forcehet.figures; "
         "print(matplotlib.get_backend())"
     )
-    env_path = str(Path(__file__).resolve().parents[1] / "python")
+    env_path = str(Path(forcehet.__file__).resolve().parents[1])  # the forcehet under test
     out = subprocess.run(
         [sys.executable, "-c", code],
         capture_output=True,

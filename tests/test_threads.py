@@ -14,12 +14,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import forcehet
 import forcehet as fh
 from forcehet import _core
 from forcehet.study import sweep
 from forcehet.system import threads
 
-PYTHON = str(Path(__file__).resolve().parents[1] / "python")
+PYTHON = str(Path(forcehet.__file__).resolve().parents[1])  # the forcehet under test
 
 # Each packing spans several blocks of particles (_core.thread_block) and is above the size
 # where the core starts threads; the random packing's neighbours are spread over all indices,
