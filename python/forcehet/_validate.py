@@ -58,8 +58,10 @@ def integer(value, name: str, *, low=None, high=None) -> int:
 
 
 def choice(value, name: str, options) -> str:
-    """One of `options`; ValueError lists them otherwise."""
-    if value not in options:
+    """One of `options` (strings); ValueError lists them otherwise."""
+    # Only a str can be one of the options: `in` would compare an array elementwise (and
+    # then raise, or accept a one-element array), and an unhashable value cannot be looked up.
+    if not isinstance(value, str) or value not in options:
         raise ValueError(f"{name} must be one of {sorted(options)}, got {value!r}")
     return value
 

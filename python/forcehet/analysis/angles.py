@@ -11,6 +11,8 @@ from forcehet.analysis._common import as_contacts
 #: Default bins on [0, 180] degrees: odd and not a multiple of 3, so that the fcc angles
 #: 60, 90 and 120 never fall on a bin edge (90 sits at a bin centre); width 1.03 degrees.
 THETA_BINS = 175
+#: The most bins accepted (a histogram of 8 MB).
+MAX_BINS = 1_000_000
 
 
 def contact_angles(obj, contacts=None, nbins: int = THETA_BINS) -> dict:
@@ -30,7 +32,7 @@ def contact_angles(obj, contacts=None, nbins: int = THETA_BINS) -> dict:
         normalised to unit area, sum(density) * width = 1 (zeros if there is no pair);
         "n_angle_pairs": the number of pairs, sum_i z_i (z_i - 1) / 2.
     """
-    nbins = integer(nbins, "nbins", low=1)
+    nbins = integer(nbins, "nbins", low=1, high=MAX_BINS)
     c = as_contacts(obj, contacts)
     keep = np.ascontiguousarray(~np.asarray(c.rattlers, dtype=bool))
     counts = _core.contact_angle_histogram(

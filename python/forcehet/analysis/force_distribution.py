@@ -45,6 +45,9 @@ LIN_WIDTH = 1.0 / 25.5
 LOG_BINS_PER_DECADE = 10
 LOG_MIN = 1e-4
 FIT_WIDTH_MIN = 1e-3
+#: At most this many bins span a sample's histogram: a few outliers far above the peak widen
+#: the bins instead of allocating one bin per FIT_WIDTH_MIN up to them.
+MAX_BINS = 100_000
 #: The peak must stand this many Poisson standard deviations above each window edge.
 PEAK_SIGMAS = 3.0
 #: Largest reduced chi^2 of a valid Gaussian peak fit.
@@ -53,10 +56,10 @@ CHI2_RED_MAX = 5.0
 SLAB_WIDTH = 2.0
 
 
-def _positive_forces(forces) -> np.ndarray:
-    f = real_array(forces, "forces", (-1,))
+def _positive_forces(forces, name: str = "forces") -> np.ndarray:
+    f = real_array(forces, name, (-1,))
     if f.size and np.any(f <= 0):
-        raise ValueError("forces must be > 0 (contact force magnitudes)")
+        raise ValueError(f"{name} must be > 0 (contact force magnitudes)")
     return f
 
 
@@ -99,7 +102,13 @@ def force_distribution(
     )
     lin_width = real_number(lin_width, "lin_width", low=0.0, low_open=True)
     f = f_raw / f_mean
-    n_lin = int(np.floor(f.max() / lin_width)) + 1
+    n_lin = float(np.floor(f.max() / lin_width)) + 1
+    if not n_lin <= MAX_BINS:
+        raise ValueError(
+            f"lin_width={lin_width:g} needs {n_lin:.3g} linear bins up to f = {f.max():.3g} "
+            f"(at most {MAX_BINS}); use a wider lin_width or check mean"
+        )
+    n_lin = int(n_lin)
     lin_edges = lin_width * np.arange(n_lin + 1)
     lin_counts, lin_density = _density(f, lin_edges)
     lo = (
@@ -109,7 +118,7 @@ def force_distribution(
     )
     hi = float(f.max())
     # A fixed grid with the powers of ten (f = 1 among them) at bin centres.
-    bpd = integer(log_bins_per_decade, "log_bins_per_decade", low=1)
+    bpd = integer(log_bins_per_decade, "log_bins_per_decade", low=1, high=1000)
     k_lo = int(np.floor(np.log10(lo) * bpd - 0.5))
     k_hi = max(int(np.floor(np.log10(hi) * bpd - 0.5)) + 1, k_lo + 1)
     log_edges = 10.0 ** ((np.arange(k_lo, k_hi + 1) + 0.5) / bpd)
@@ -135,6 +144,7 @@ def _gauss(x, a, mu, s):
 def _window(f: np.ndarray):
     q75, q25 = np.percentile(f, [75, 25])
     h = float(np.clip(2.0 * (q75 - q25) * f.size ** (-1.0 / 3.0), FIT_WIDTH_MIN, LIN_WIDTH))
+    h = max(h, float(f.max()) / MAX_BINS)
     edges = h * np.arange(int(np.floor(f.max() / h)) + 2)
     counts, _ = np.histogram(f, bins=edges)
     smooth = np.convolve(counts, np.ones(3) / 3.0, mode="same")
@@ -165,13 +175,15 @@ def gaussian_peak_fit(f, window: tuple | None = None) -> dict:
         moments); "f_std" std of the whole sample; "fit_valid" 1 when the validity rule
         holds, else 0; "fit_reason" "" or the failed conditions joined by "; ".
     """
-    f = _positive_forces(f)
+    f = _positive_forces(f, "f")
     if f.size < 2:
         raise ValueError("f: need at least two forces to fit a peak")
     edges, counts, lo, hi, h = _window(f)
     smooth = np.convolve(counts, np.ones(3) / 3.0, mode="same")
     peak = int(np.argmax(smooth))
     if window is not None:
+        if np.ndim(window) != 1 or len(window) != 2:
+            raise ValueError(f"window must be (lo, hi), got {window!r}")
         wlo, whi = (real_number(w, "window", low=0.0) for w in window)
         if not whi > wlo:
             raise ValueError(f"window must be (lo, hi) with hi > lo, got {window!r}")

@@ -12,6 +12,8 @@ from forcehet.system.packing import Packing
 RDF_WIDTH = 0.01
 #: Default largest r, units of d0 (capped at half the shortest box length).
 RDF_RMAX = 5.0
+#: The most bins accepted (a histogram of 8 MB).
+MAX_BINS = 1_000_000
 
 
 def radial_distribution(
@@ -42,12 +44,19 @@ def radial_distribution(
         if r_max is None
         else real_number(r_max, "r_max", low=0.0, high=half, low_open=True)
     )
-    nbins = max(1, round(r_max / RDF_WIDTH)) if nbins is None else integer(nbins, "nbins", low=1)
+    nbins = (
+        max(1, round(r_max / RDF_WIDTH))
+        if nbins is None
+        else integer(nbins, "nbins", low=1, high=MAX_BINS)
+    )
     if keep is None:
         keep = np.ones(packing.n, dtype=bool)
-    keep = np.ascontiguousarray(keep, dtype=bool)
-    if keep.shape != (packing.n,):
-        raise ValueError(f"keep must have shape ({packing.n},), got {keep.shape}")
+    keep = np.asarray(keep)
+    if keep.shape != (packing.n,) or keep.dtype != bool:
+        raise ValueError(
+            f"keep must be a bool mask of shape ({packing.n},), got {keep.dtype} {keep.shape}"
+        )
+    keep = np.ascontiguousarray(keep)
     counts = _core.pair_distance_histogram(
         packing.positions, keep, packing.box, packing.periodic, r_max, nbins
     )

@@ -34,7 +34,9 @@ PHI_A2 = 0.64
 
 def _fraction(fraction, label) -> tuple:
     if label is not None:
-        if fraction is not None and float(fraction) != fraction_of(label):
+        if fraction is not None:
+            fraction = real_number(fraction, "fraction", low=0.0, high=1.0, high_open=True)
+        if fraction is not None and fraction != fraction_of(label):
             raise ValueError(
                 f"give fraction or label, not both different: label {label!r} is "
                 f"{fraction_of(label)}, fraction is {fraction!r}"

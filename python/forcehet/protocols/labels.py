@@ -30,6 +30,6 @@ WEAK_LABELS: tuple = ("C1", "C2", "C3", "C4", "C5", "C6", "C7")
 
 def fraction_of(label: str) -> float:
     """The fraction of a label; ValueError lists the labels for an unknown one."""
-    if label not in LABELS:
+    if not isinstance(label, str) or label not in LABELS:
         raise ValueError(f"label must be one of {list(LABELS)}, got {label!r}")
     return LABELS[label]

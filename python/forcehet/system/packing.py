@@ -125,6 +125,8 @@ class Packing:
                 raise ValueError(
                     f"keep: expected a slice, a boolean mask or indices, got {keep.dtype}"
                 )
+        if self.radii[keep].size == 0:
+            raise ValueError(f"keep selects no particle (N = 0 is not a packing): {keep!r}")
         return Packing(self.positions[keep], self.radii[keep], self.box, self.periodic)
 
     def __eq__(self, other) -> bool:
