@@ -18,4 +18,6 @@ def as_contacts(obj, contacts_: Contacts | None = None) -> Contacts:
         return obj
     if isinstance(obj, Packing):
         return contacts(obj)
-    raise ValueError(f"obj must be a forcehet.Packing or forcehet.Contacts, got {type(obj).__name__}")
+    raise ValueError(
+        f"obj must be a forcehet.Packing or forcehet.Contacts, got {type(obj).__name__}"
+    )

@@ -110,24 +110,7 @@ def _value(path, g, name, frame):
     return item["value"][frame]
 
 
-def read_h5md(path, radii=None, periodic=None, *, frame: int = 0):
-    """Read one frame of an H5MD file (written by write_h5md or by another program).
-
-    Args:
-        path: the file.
-        radii: (N,) radii where the particle group has no ``radius`` element.
-        periodic: the periodic axes; None takes them from box/boundary.
-        frame: which frame (0-based; negative counts from the end).
-
-    Returns:
-        (Packing, contacts): positions, radii and box as stored (float64 bitwise for files
-        written by write_h5md; no unit conversion); contacts dict i, j (int64), force (NaN
-        where the file holds no forces) from /connectivity/contacts, or None.
-
-    Raises:
-        ValueError naming the file and the element: not H5MD, no position or box, a box that
-        is not a diagonal cuboid, no radii.
-    """
+def _read_h5md(path, radii=None, periodic=None, *, frame: int = 0):
     path = os.fspath(path)
     with h5py.File(path, "r") as f:
         if "h5md" not in f or "particles" not in f or not len(f["particles"]):
@@ -175,3 +158,36 @@ def read_h5md(path, radii=None, periodic=None, *, frame: int = 0):
                     )
             contacts = contact_arrays((pairs[:, 0], pairs[:, 1], force), packing.n)
     return packing, contacts
+
+
+def read_h5md(path, radii=None, periodic=None, *, frame: int = 0):
+    """Read one frame of an H5MD file (written by write_h5md or by another program).
+
+    Args:
+        path: the file.
+        radii: (N,) radii where the particle group has no ``radius`` element.
+        periodic: the periodic axes; None takes them from box/boundary.
+        frame: which frame (0-based; negative counts from the end).
+
+    Returns:
+        (Packing, contacts): positions, radii and box as stored (float64 bitwise for files
+        written by write_h5md; no unit conversion); contacts dict i, j (int64), force (NaN
+        where the file holds no forces) from /connectivity/contacts, or None.
+
+    Raises:
+        ValueError naming the file and the element: not H5MD, no position or box, a box that
+        is not a diagonal cuboid, no radii.
+    """
+    path = os.fspath(path)
+    try:
+        return _read_h5md(path, radii, periodic, frame=frame)
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not a text file ({exc.reason} at byte {exc.start})") from None
+    except (OSError, KeyError, RuntimeError, TypeError) as exc:
+        # h5py's errors for a damaged file (bad signature, truncated, corrupt metadata)
+        raise ValueError(f"{path}: damaged or unreadable HDF5 file ({exc})") from None
+    except ValueError as exc:
+        # a Packing built from damaged values names its part; say which file it came from
+        if path in str(exc):
+            raise
+        raise ValueError(f"{path}: {exc}") from None

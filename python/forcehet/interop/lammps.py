@@ -188,28 +188,7 @@ def _hybrid_order(path, table, atom_style):
     )
 
 
-def read_lammps_data(path, periodic=None, *, atom_style=None):
-    """Read a LAMMPS data file of atom style sphere or hybrid sphere bond (see the module
-    docstring: forcehet's own files and what LAMMPS's write_data writes).
-
-    Args:
-        path: the file.
-        periodic: the periodic axes; None takes them from a forcehet title line, else all.
-        atom_style: "sphere", "hybrid sphere bond" or "hybrid bond sphere" where the Atoms
-            section's comment does not say (None: from the comment, and for a bare "hybrid"
-            from which column holds integer molecule IDs).
-
-    Returns:
-        (Packing, contacts): positions (N, 3) in the order of the atom IDs, contacts dict
-        i, j (0-based int64), force (float64, from the trailing comments; NaN where absent),
-        or None without a Bonds section.
-
-    Raises:
-        ValueError naming the file and the line or section: an unsupported atom style, a box
-        not aligned with the axes, a header count that disagrees with its section, rows of
-        the wrong width or non-numeric values, duplicate atom IDs, a bond naming an atom ID
-        that does not exist.
-    """
+def _read_lammps_data(path, periodic=None, *, atom_style=None):
     path = os.fspath(path)
     with open(path) as f:
         lines = f.read().splitlines()
@@ -403,3 +382,37 @@ def lammps_input(packing: Packing, data_file, *, k: float = 1.0, bonds: bool = F
             lines.append(f"pair_coeff {a + 1} {b + 1} {_F % k} {_F % (radii[a] + radii[b])}")
     lines += ["thermo_style custom step pe", "thermo_modify norm no", "run 0"]
     return "\n".join(lines) + "\n"
+
+
+def read_lammps_data(path, periodic=None, *, atom_style=None):
+    """Read a LAMMPS data file of atom style sphere or hybrid sphere bond (see the module
+    docstring: forcehet's own files and what LAMMPS's write_data writes).
+
+    Args:
+        path: the file.
+        periodic: the periodic axes; None takes them from a forcehet title line, else all.
+        atom_style: "sphere", "hybrid sphere bond" or "hybrid bond sphere" where the Atoms
+            section's comment does not say (None: from the comment, and for a bare "hybrid"
+            from which column holds integer molecule IDs).
+
+    Returns:
+        (Packing, contacts): positions (N, 3) in the order of the atom IDs, contacts dict
+        i, j (0-based int64), force (float64, from the trailing comments; NaN where absent),
+        or None without a Bonds section.
+
+    Raises:
+        ValueError naming the file and the line or section: an unsupported atom style, a box
+        not aligned with the axes, a header count that disagrees with its section, rows of
+        the wrong width or non-numeric values, duplicate atom IDs, a bond naming an atom ID
+        that does not exist.
+    """
+    path = os.fspath(path)
+    try:
+        return _read_lammps_data(path, periodic, atom_style=atom_style)
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not a text file ({exc.reason} at byte {exc.start})") from None
+    except ValueError as exc:
+        # a Packing built from damaged values names its part; say which file it came from
+        if path in str(exc):
+            raise
+        raise ValueError(f"{path}: {exc}") from None

@@ -95,23 +95,7 @@ def _header(path, line: str) -> dict:
     return out
 
 
-def read_xyz(path, periodic=None):
-    """Read the first frame of an extended-XYZ file with a diagonal Lattice and a radius column
-    (as written by :func:`write_xyz`, ASE or OVITO).
-
-    Args:
-        path: the file.
-        periodic: the periodic axes; None takes them from pbc=, else all periodic.
-
-    Returns:
-        (Packing, columns): columns is a dict of the other per-particle columns (species as a
-        str array, coordination and other I columns int64, R columns float64).
-
-    Raises:
-        ValueError (naming the file and line): a bad atom count, a truncated file, rows of the
-        wrong width or values of the wrong kind, no Lattice, a non-diagonal one, no pos or
-        radius column.
-    """
+def _read_xyz(path, periodic=None):
     path = os.fspath(path)
     with open(path) as f:
         first = f.readline()
@@ -173,3 +157,32 @@ def read_xyz(path, periodic=None):
         periodic = tuple(v in ("T", "True") for v in head.get("pbc", "T T T").split())
     packing = Packing(columns.pop("pos"), columns.pop("radius"), np.diag(lattice), periodic)
     return packing, columns
+
+
+def read_xyz(path, periodic=None):
+    """Read the first frame of an extended-XYZ file with a diagonal Lattice and a radius column
+    (as written by :func:`write_xyz`, ASE or OVITO).
+
+    Args:
+        path: the file.
+        periodic: the periodic axes; None takes them from pbc=, else all periodic.
+
+    Returns:
+        (Packing, columns): columns is a dict of the other per-particle columns (species as a
+        str array, coordination and other I columns int64, R columns float64).
+
+    Raises:
+        ValueError (naming the file and line): a bad atom count, a truncated file, rows of the
+        wrong width or values of the wrong kind, no Lattice, a non-diagonal one, no pos or
+        radius column.
+    """
+    path = os.fspath(path)
+    try:
+        return _read_xyz(path, periodic)
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not a text file ({exc.reason} at byte {exc.start})") from None
+    except ValueError as exc:
+        # a Packing built from damaged values names its part; say which file it came from
+        if path in str(exc):
+            raise
+        raise ValueError(f"{path}: {exc}") from None
