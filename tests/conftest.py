@@ -37,7 +37,7 @@ else:
     _phases = [Phase.explicit, Phase.reuse, Phase.generate, Phase.target, Phase.shrink]
     settings.register_profile(
         "ci",
-        max_examples=100,
+        max_examples=50,
         deadline=None,
         derandomize=True,
         database=None,

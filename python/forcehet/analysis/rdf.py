@@ -29,7 +29,7 @@ def radial_distribution(
     Args:
         packing: a packing periodic along x, y and z; r in units of d0.
         r_max: largest r, at most half the shortest box length (the default, capped at 5).
-        nbins: bins on [0, r_max); default r_max / 0.01.
+        nbins: bins on [0, r_max), at most MAX_BINS; default r_max / 0.01 (capped there).
         keep: (N,) bool mask of the particles to include (e.g. ~rattlers); default all.
 
     Returns:
@@ -45,7 +45,7 @@ def radial_distribution(
         else real_number(r_max, "r_max", low=0.0, high=half, low_open=True)
     )
     nbins = (
-        max(1, round(r_max / RDF_WIDTH))
+        min(MAX_BINS, max(1, round(r_max / RDF_WIDTH)))
         if nbins is None
         else integer(nbins, "nbins", low=1, high=MAX_BINS)
     )

@@ -111,6 +111,8 @@ class Packing:
         >>> fh.fcc(2).subset(slice(1, None)).n
         31
         """
+        if isinstance(keep, slice) and keep.step == 0:
+            raise ValueError("keep: a slice step cannot be zero")
         if not isinstance(keep, slice):
             keep = np.asarray(keep)
             if keep.dtype == bool:
