@@ -132,6 +132,8 @@ class Packing:
         >>> fh.fcc(2).subset(slice(1, None)).n
         31
         """
+        if isinstance(keep, slice) and keep.step == 0:
+            raise ValueError("keep: a slice step cannot be zero")
         if not isinstance(keep, slice):
             keep = np.asarray(keep)
             if keep.dtype == bool:
@@ -146,6 +148,8 @@ class Packing:
                 raise ValueError(
                     f"keep: expected a slice, a boolean mask or indices, got {keep.dtype}"
                 )
+        if self.radii[keep].size == 0:
+            raise ValueError(f"keep selects no particle (N = 0 is not a packing): {keep!r}")
         return Packing(self.positions[keep], self.radii[keep], self.box, self.periodic)
 
     def __eq__(self, other) -> bool:
