@@ -15,9 +15,10 @@ def test_coincident_centres_evaluate_raises_value_error():
         fh.energy(coincident())
 
 
-@pytest.mark.parametrize("method", ["fire", "cg"])
+@pytest.mark.parametrize("method", ["fire", "cg", "lbfgs", "md"])
 def test_coincident_centres_minimize_raises(method):
-    with pytest.raises(RuntimeError, match="same centre"):
+    # bad input: a ValueError naming the positions, not a numerical failure
+    with pytest.raises(ValueError, match="positions: .*same centre"):
         fh.minimize(coincident(), method)
 
 

@@ -46,6 +46,8 @@ FUZZED: dict = {}
 
 #: Public callables without a fuzz test here, and why.
 EXEMPT = {
+    "get_num_threads": "no argument; its count is tested in tests/test_threads.py",
+    "set_num_threads": "the core's thread count; tested in tests/test_threads.py",
     # Exception and warning classes: raised, not called with user input.
     "ConvergenceWarning": "a warning class",
     "StoreError": "an exception class",

@@ -125,13 +125,16 @@ void NeighborList::build(ConstPositionsRef x, ConstVectorRef radii, const Box& b
   // At least one neighbour cell each way, even when the cells are so much wider than the
   // cutoff that reach / width rounds below the tolerance: pairs across a cell face (and
   // through the periodic faces) are found there.
-  for (int a = 0; a < 3; ++a)
-    m[a] = std::max(1, static_cast<int>(std::ceil(reach / width[a] - 1e-12)));
+  // Counted in double before any conversion: in a box far smaller than a diameter the reach
+  // spans more cells than an int holds.
+  std::array<double, 3> reach_cells{};
+  for (int a = 0; a < 3; ++a) reach_cells[a] = std::max(1.0, std::ceil(reach / width[a] - 1e-12));
   // A box far smaller than a diameter would need (2m+1)^3 images per particle: refuse rather
   // than run for hours.
-  require(static_cast<double>(2 * m[0] + 1) * (2 * m[1] + 1) * (2 * m[2] + 1) <= 1e5,
+  require((2 * reach_cells[0] + 1) * (2 * reach_cells[1] + 1) * (2 * reach_cells[2] + 1) <= 1e5,
           "box: too small for the particles (each would interact with more than 1e5 images); "
           "need box lengths of at least about a twentieth of the largest diameter");
+  for (int a = 0; a < 3; ++a) m[a] = static_cast<int>(reach_cells[a]);
 
   // Counting sort of particles into cells.
   const int ncell = nc[0] * nc[1] * nc[2];

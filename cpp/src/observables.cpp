@@ -82,8 +82,19 @@ std::vector<long long> pair_distance_histogram(ConstPositionsRef x, const std::v
   const int m = 2;
   std::array<int, 3> nc{};
   bool fits = true;
+  // Cells wider than r_max / m still cover r_max within +-m cells, so a grid far finer than
+  // the particles need (a dilute or huge box) is coarsened until it holds at most about four
+  // cells per particle: memory stays O(N) and the counts do not change.
+  std::array<double, 3> cells{};
+  for (int a = 0; a < 3; ++a) cells[a] = std::floor(std::min(box.length[a] * m / r_max, 1e9));
+  const double max_cells = std::max(64.0, 4.0 * n);
+  while (cells[0] * cells[1] * cells[2] > max_cells) {
+    const int widest =
+        static_cast<int>(std::max_element(cells.begin(), cells.end()) - cells.begin());
+    cells[widest] = std::floor(cells[widest] / 2);
+  }
   for (int a = 0; a < 3; ++a) {
-    nc[a] = static_cast<int>(std::floor(box.length[a] * m / r_max));
+    nc[a] = static_cast<int>(cells[a]);
     fits = fits && nc[a] >= 2 * m + 1;  // every neighbour cell distinct
   }
   auto bin = [&](const Vec3& d) {

@@ -131,6 +131,7 @@ MdResult run_md(FF& ff, PositionsRef x, PositionsRef v, const MdParams& p, doubl
   };
   if (p.record_every > 0) record(0);
   double fmax = max_force(f);
+  detail::check_start(fmax);
   r.stopped_by = "steps";
   long step = 0;
   if (p.stop_when_static && detail::is_static(p, kin, n, fmax, ev.mean_contact_force(), k)) {

@@ -166,6 +166,14 @@ inline void check_finite(const Evaluation& ev, double e_limit, long step) {
                          std::to_string(step));
 }
 
+/// The given configuration: forces are NaN only where two centres coincide (the normal n_ij
+/// is undefined there), which is bad input, not a numerical failure.
+inline void check_start(double fmax) {
+  if (!std::isfinite(fmax))
+    throw InvalidArgument(
+        "positions: two particles sit at the same centre; their contact normal is undefined");
+}
+
 /// Forces turn NaN when two centres coincide (the normal n_ij is undefined there).
 inline void check_forces(double fmax, long step) {
   if (!std::isfinite(fmax))
@@ -305,7 +313,7 @@ MinimizeResult run_minimizer(FF& ff, PositionsRef x, const StopCriteria& stop, M
   method.init(s);
   s.e_limit = detail::energy_limit(s.ev.energy, static_cast<int>(x.rows()), ff.potential().k);
   detail::check_finite(s.ev, s.e_limit, 0);
-  detail::check_forces(s.fmax, 0);
+  detail::check_start(s.fmax);
   s.mean_force = s.ev.mean_contact_force();
   r.stopped_by = "max_steps";
   if (stop.forces_converged(s.fmax, s.mean_force)) {
