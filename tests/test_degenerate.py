@@ -18,7 +18,7 @@ def test_coincident_centres_evaluate_raises_value_error():
 @pytest.mark.parametrize("method", ["fire", "cg", "lbfgs", "md"])
 def test_coincident_centres_minimize_raises(method):
     # bad input: a ValueError naming the positions, not a numerical failure
-    with pytest.raises(ValueError, match="positions: .*same centre"):
+    with pytest.raises(ValueError, match=r"positions: .*same centre"):
         fh.minimize(coincident(), method)
 
 
