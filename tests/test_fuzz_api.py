@@ -58,10 +58,12 @@ EXEMPT = {
     "MinimizeResult": "result type, made by minimize() (fuzzed)",
     "Modes": "result type, made by modes() (fuzzed)",
     "ProtocolResult": "result type, made by the protocols (fuzzed)",
-    "StoreRecord": "result type, made by Store reads (fuzzed in test_fuzz_readers.py)",
+    "StoreRecord": "result type, made by Store reads (damaged stores: tests/test_store*.py)",
     "PowerLawFit": "result type, made by power_law_free_fit() (fuzzed)",
-    # Readers and the Store: fuzzed with damaged files in tests/test_fuzz_readers.py.
-    "Store": "tests/test_fuzz_readers.py",
+    # The readers are fuzzed with damaged files in tests/test_fuzz_readers.py; the Store's
+    # damaged files (flipped bytes in every chunk, zeroed blocks, random flips, truncations,
+    # kills) are enumerated rather than drawn, in tests/test_store_faults.py.
+    "Store": "tests/test_store_faults.py (enumerated damage, not hypothesis)",
     "read_xyz": "tests/test_fuzz_readers.py",
     "read_lammps_data": "tests/test_fuzz_readers.py",
     "read_h5md": "tests/test_fuzz_readers.py",
