@@ -30,18 +30,8 @@ ALLOWED = {
         "protocols",
         "figures",
     },
-    "cli": {
-        "system",
-        "relax",
-        "vibrations",
-        "analysis",
-        "store",
-        "interop",
-        "protocols",
-        "figures",
-        "study",
-    },
 }
+ALLOWED["cli"] = ALLOWED["study"] | {"study"}
 
 
 def _layer(path: Path) -> str:
