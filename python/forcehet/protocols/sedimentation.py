@@ -25,7 +25,7 @@ from forcehet.protocols.selection import select_fraction
 from forcehet.relax import minimize, quench
 from forcehet.relax.result import model_params
 from forcehet.system.contact_network import contacts
-from forcehet.system.lattice import PHI_FCC, cell_counts, fcc
+from forcehet.system.lattice import MAX_PARTICLES, PHI_FCC, cell_counts, fcc
 from forcehet.system.model import Model, as_model
 from forcehet.system.packing import Packing
 
@@ -305,7 +305,7 @@ def sediment_amorphous(
         the rest: as in ``sediment`` (seed draws the initial positions).
     """
     nx, ny, nz = cell_counts((20, 20, 20) if cells is None else cells)
-    n = integer(4 * nx * ny * nz if n is None else n, "n", low=1)
+    n = integer(4 * nx * ny * nz if n is None else n, "n", low=1, high=MAX_PARTICLES)
     width = real_number(nx * np.sqrt(2.0) if width is None else width, "width", low=0.0,
                         low_open=True)  # fmt: skip
     phi_initial = real_number(phi_initial, "phi_initial", low=0.0, high=0.5, low_open=True)

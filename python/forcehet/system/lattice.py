@@ -13,6 +13,11 @@ PHI_FCC = np.sqrt(2.0) * np.pi / 6.0
 _FCC_BASIS = np.array([[0.0, 0.0, 0.0], [0.5, 0.5, 0.0], [0.5, 0.0, 0.5], [0.0, 0.5, 0.5]])
 
 
+#: The most particles a lattice or a random packing is made with here: their positions alone
+#: are 2.4 GB in float64, the most a 24 GiB machine can still relax.
+MAX_PARTICLES = 10**8
+
+
 def cell_counts(cells) -> tuple:
     """(n_x, n_y, n_z) fcc cell counts >= 1 from one integer or three."""
     if np.ndim(cells) == 0:
@@ -36,6 +41,11 @@ def fcc(cells=1, phi: float = 0.742, diameter: float = 1.0) -> Packing:
         Packing with positions offset by a quarter cell, so none sits on a box face.
     """
     nx, ny, nz = cell_counts(cells)
+    if 4 * nx * ny * nz > MAX_PARTICLES:
+        raise ValueError(
+            f"cells: {(nx, ny, nz)} makes {4 * nx * ny * nz} particles; at most "
+            f"{MAX_PARTICLES} (MAX_PARTICLES)"
+        )
     phi = real_number(phi, "phi", low=0.0, high=1.0, low_open=True, high_open=True)
     d = real_number(diameter, "diameter", low=0.0, low_open=True)
     a_nn = d * (PHI_FCC / phi) ** (1.0 / 3.0)  # nearest-neighbour distance
@@ -56,7 +66,7 @@ def random_packing(n: int, phi: float, seed: int, radii=None) -> Packing:
         seed: seed of numpy's default_rng (the only source of randomness).
         radii: (N,) radii; default 0.5 (monodisperse, d = 1).
     """
-    n = integer(n, "n", low=1)
+    n = integer(n, "n", low=1, high=MAX_PARTICLES)
     phi = real_number(phi, "phi", low=0.0, high=1.0, low_open=True, high_open=True)
     seed = integer(seed, "seed", low=0)
     r = np.full(n, 0.5) if radii is None else np.asarray(radii, dtype=float)
