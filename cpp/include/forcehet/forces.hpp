@@ -89,8 +89,7 @@ Evaluation pair_forces(const Pot& pot, const std::vector<Pair>& pairs, const dou
 }
 
 /// What the grouped pair loop sums besides the net forces. Each running sum costs about a
-/// tenth of the loop (measured at N = 15,401: forces alone 378 us, with the energy 423, with
-/// the energy, contact count and force sum 493), so engines ask only for what a step needs.
+/// tenth of the loop (docs/performance.md, "Core"), so engines ask only for what a step needs.
 enum class Sums {
   forces,  ///< net forces only; Evaluation::totals is false
   totals,  ///< + energy, contact count, sum of contact forces
@@ -181,8 +180,8 @@ struct PairRows {
       const double dij = ri + radii[j];
       // Branch-free: pairs out of contact run the same arithmetic with r clamped to d, where
       // every evaluator gives zero. A branch that skipped them mispredicts whenever contacts
-      // and misses mix (amorphous packings); measured at N = 15,401 this form is faster even
-      // when every pair touches (4.4 against 5.1 ns per pair) and 1.6x faster at 84% contacts.
+      // and misses mix (amorphous packings); this form is faster even when every pair
+      // touches (docs/performance.md, "Core").
       const double r = std::sqrt(r2);
       const double rc = std::min(r, dij);
       const double fm = p.force(rc, dij);

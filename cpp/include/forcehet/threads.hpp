@@ -11,8 +11,8 @@
 // thread takes blocks itself, helpers take the rest as they wake up, and the call returns when
 // every block is done, without waiting for helpers that had not started. On a machine busy
 // with other work an OpenMP team waits at every loop's end for its slowest thread to be
-// scheduled (measured: a minimisation 30x slower on two threads than on one, with the load
-// at four jobs per core); here a helper that does not get a core costs nothing.
+// scheduled (docs/performance.md, "Threads inside one call"); here a helper that does not
+// get a core costs nothing.
 #pragma once
 
 #include <algorithm>
