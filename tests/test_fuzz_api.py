@@ -36,7 +36,7 @@ from hypothesis.extra import numpy as hnp
 import forcehet as fh
 from forcehet import analysis, interop
 
-PYTHON_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "python")
+PYTHON_DIR = os.path.dirname(os.path.dirname(os.path.abspath(fh.__file__)))  # forcehet under test
 
 # --------------------------------------------------------------------------------------------
 # The registry of fuzzed entry points

@@ -16,7 +16,7 @@ import pytest
 
 import forcehet as fh
 
-PYTHON_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "python")
+PYTHON_DIR = os.path.dirname(os.path.dirname(os.path.abspath(fh.__file__)))  # forcehet under test
 
 
 def test_sediment_with_strong_gravity_is_refused_naming_gravity():

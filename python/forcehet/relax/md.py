@@ -201,6 +201,7 @@ def run_md(
             that may return False to stop.
     """
     model = as_model(model)
+    steps = integer(steps, "steps", low=0, high=2**62)
     par = _md_params(
         dt=dt,
         damping=damping,
