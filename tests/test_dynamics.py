@@ -175,6 +175,18 @@ def test_bad_input_names_the_parameter():
         run_md(p, 10, velocities=np.zeros((3, 3)))
     with pytest.raises(ValueError, match=r"md_nonsense|unknown"):
         fh.minimize(p, method="md", md_nonsense=1)
+    # values whose conversion to the core's units would overflow float64 at a stiff k
+    stiff = fh.Model(k=1e16)
+    with pytest.raises(ValueError, match=r"damping must be in \[0.0, 1e\+100\]"):
+        run_md(p, 0, model=stiff, damping=1.8e300)
+    with pytest.raises(ValueError, match="damping"):
+        quench(p, model=stiff, damping=1.8e300)
+    with pytest.raises(ValueError, match="temperature"):
+        run_md(p, 1, model=stiff, damping=1.0, temperature=1e300)
+    with pytest.raises(ValueError, match="ke_tol"):
+        quench(p, model=stiff, ke_tol=1e300)
+    with pytest.raises(ValueError, match="velocities"):
+        run_md(p, 1, model=stiff, velocities=np.full((p.n, 3), 1e300))
     # the core checks too, naming the parameter
     par = _core.MdParams()
     par.dt = 1.0

@@ -42,6 +42,12 @@ from forcehet.system.packing import Packing
 #: bounds the loss on both sides (the sweep is in docs/performance.md, "Dynamics").
 DEFAULT_DAMPING = 0.3
 
+#: Upper bound on damping, temperature, ke_tol and |velocity| in the model's units. With k in
+#: K_RANGE = [1e-100, 1e100] it keeps their values in the core's absolute units finite (a
+#: damping of 1e300 sqrt(k / m) would overflow float64 there); any such value is far outside
+#: physics anyway (a damping above ~1e3 / dt already stops every particle in one step).
+MAX_MODEL_UNITS = 1e100
+
 
 def stability_limit(model: Model | None = None) -> float:
     """The largest time step accepted, 2 / sqrt(2 kappa z_max / m), z_max = 12, in units of
@@ -126,8 +132,10 @@ def _md_params(
     dt = default_dt(model) if dt is None else dt
     time_unit = 1.0 / np.sqrt(model.k)
     par.dt = real_number(dt, "dt", low=0.0, high=limit, low_open=True, high_open=True) * time_unit
-    par.damping = real_number(damping, "damping", low=0.0) / time_unit
-    par.temperature = real_number(temperature, "temperature", low=0.0) * model.k
+    par.damping = real_number(damping, "damping", low=0.0, high=MAX_MODEL_UNITS) / time_unit
+    par.temperature = (
+        real_number(temperature, "temperature", low=0.0, high=MAX_MODEL_UNITS) * model.k
+    )
     if par.temperature > 0 and par.damping == 0:
         raise ValueError("temperature > 0 needs damping > 0 (the Langevin friction)")
     par.seed = integer(seed, "seed", low=0, high=2**64 - 1)
@@ -136,7 +144,9 @@ def _md_params(
     par.ftol = real_number(ftol, "ftol", low=0.0, high=1.0, low_open=True, high_open=True)
     par.force_tol = real_number(force_tol, "force_tol", low=0.0)
     par.ke_tol = (
-        0.0 if ke_tol is None else real_number(ke_tol, "ke_tol", low=0.0, low_open=True) * model.k
+        0.0
+        if ke_tol is None
+        else real_number(ke_tol, "ke_tol", low=0.0, high=MAX_MODEL_UNITS, low_open=True) * model.k
     )
     par.progress_every = integer(progress_every, "progress_every", low=1)
     par.record_every = integer(record_every, "record_every", low=0)
@@ -147,12 +157,15 @@ def md_raw(p: Packing, velocities, par, model: Model, progress=None) -> dict:
     """The core's result dict of one MD run (velocities in the model's units, module
     docstring; the dict's are the core's absolute ones)."""
     model.check_packing(p.periodic)
-    v_unit = np.sqrt(model.k)
-    v = (
-        np.zeros((p.n, 3))
-        if velocities is None
-        else real_array(velocities, "velocities", (p.n, 3)) * v_unit
-    )
+    v = np.zeros((p.n, 3))
+    if velocities is not None:
+        v = real_array(velocities, "velocities", (p.n, 3))
+        if v.size and np.abs(v).max() > MAX_MODEL_UNITS:
+            raise ValueError(
+                f"velocities must be in [-{MAX_MODEL_UNITS:g}, {MAX_MODEL_UNITS:g}] "
+                f"(d0 sqrt(k / m)), got max |v| = {np.abs(v).max():g}"
+            )
+        v = v * np.sqrt(model.k)
     return _core.md_run(
         p.positions,
         v,
@@ -191,8 +204,10 @@ def run_md(
         model: the Model (potential, k, skin, and gravity with a base for sedimentation:
             those need a packing with z open); None: the study's harmonic spheres.
         dt: time step in (0, stability_limit(model)) (sqrt(m / k)); None: default_dt.
-        damping: gamma >= 0 (sqrt(k / m)), friction of the bath or viscous damping.
-        temperature: Langevin T >= 0 (k d0^2, k_B = 1); T > 0 needs damping > 0.
+        damping: 0 <= gamma <= MAX_MODEL_UNITS (sqrt(k / m)), friction of the bath or
+            viscous damping.
+        temperature: Langevin 0 <= T <= MAX_MODEL_UNITS (k d0^2, k_B = 1); T > 0 needs
+            damping > 0.
         seed: seed of the Langevin noise (an int >= 0, a SeedSequence or a Generator, stored
             as the int it gives): same seed, same trajectory.
         velocities: (N, 3) initial velocities (d0 sqrt(k / m)); None: at rest.
@@ -281,7 +296,7 @@ def quench(
 
     Args:
         model: as in run_md; gravity and a base make this a sedimentation.
-        damping: gamma > 0 (sqrt(k / m)), viscous force -gamma m v.
+        damping: 0 < gamma <= MAX_MODEL_UNITS (sqrt(k / m)), viscous force -gamma m v.
         dt: time step (None: default_dt).
         ke_tol: static needs K / N <= ke_tol (k d0^2); None: F_tol^2 / k.
         velocities: (N, 3) initial velocities (None: at rest).
@@ -294,7 +309,7 @@ def quench(
     if unknown:
         raise ValueError(f"unknown options for method 'md': {sorted(unknown)}")
     model = as_model(model)
-    damping = real_number(damping, "damping", low=0.0, low_open=True)
+    damping = real_number(damping, "damping", low=0.0, high=MAX_MODEL_UNITS, low_open=True)
     par = _md_params(
         dt=dt,
         damping=damping,
