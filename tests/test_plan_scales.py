@@ -142,3 +142,14 @@ def test_paths_jobs_reach_the_ordered_fraction_figure_by_path(tmp_path):
     assert set(table) == {("vacancies", "cg"), ("vacancies", "cg x4"), ("bidisperse", "md")}
     for row in table.values():
         assert set(row) == {"C6"} and row["C6"][0] == LABELS["C6"] and row["C6"][2] == 1
+
+
+def test_each_scale_names_the_figures_its_jobs_feed():
+    from forcehet.figures import FIGURES
+    from forcehet.study.plan import ALL_FIGURES
+
+    assert ALL_FIGURES == FIGURES
+    for name in SCALES:
+        assert scale(name).figures == FIGURES
+    assert set(FIGURES) - set(STUDY.figures) == {"fig7", "fig8"}
+    assert PATHS_SCALE.figures == ("fig_ordered_fraction",)

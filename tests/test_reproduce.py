@@ -53,3 +53,30 @@ def test_figures_redrawn_from_the_store_alone(tiny_run, tmp_path):
     out, _ = tiny_run
     assert main(["--quiet", "figures", str(out / STORE_NAME), "--out", str(tmp_path)]) == 0
     assert (tmp_path / "figures" / "fig05_pf.png").is_file()
+
+
+def test_a_partial_store_draws_its_figures_and_lists_the_others(tmp_path, capsys):
+    # one record of protocol (i): the ordered fraction can be drawn, Figs. 1-10 cannot
+    from forcehet.study.reproduce import draw
+
+    store = tmp_path / "one.h5"
+    argv = ["--quiet", "run", "vacancies", "--cells", "3", "--label", "C11", "--seed", "0"]
+    assert main([*argv, "--method", "lbfgs", "--store", str(store)]) == 0
+    capsys.readouterr()
+    assert main(["--quiet", "figures", str(store), "--out", str(tmp_path / "all")]) == 0
+    err = capsys.readouterr().err
+    assert "fig1 not drawn" in err and "fig_ordered_fraction" not in err
+    assert (tmp_path / "all" / "figures" / "fig_ordered_fraction.png").is_file()
+    # a scale's own figures only: the paths scale's one figure is drawn, none is skipped
+    s = draw(store, tmp_path / "paths", {"scale": "paths"}, ("fig_ordered_fraction",))
+    assert s["skipped"] == [] and len(s["figures"]) == 2
+
+
+def test_a_store_with_no_figure_data_exits_1(tmp_path, capsys):
+    store = tmp_path / "sediment.h5"
+    argv = ["--quiet", "run", "amorphous", "--n", "64", "--phi", "0.64", "--seed", "1"]
+    assert main([*argv, "--store", str(store)]) == 0
+    # without a label the default key names the parameters given
+    assert "stored as run/amorphous/n64-phi0.64/seed1" in capsys.readouterr().out
+    assert main(["--quiet", "figures", str(store), "--out", str(tmp_path)]) == 1
+    assert "fig1 not drawn" in capsys.readouterr().err

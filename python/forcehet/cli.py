@@ -1,9 +1,10 @@
 """The `forcehet` command line.
 
-forcehet reproduce --scale tiny|quick|paper [--out DIR] [--workers N] [--scheduler ADDRESS]
+forcehet reproduce --scale tiny|quick|paper|study|paths [--out DIR] [--workers N]
+                   [--estimate] [--scheduler ADDRESS]
 forcehet run PROTOCOL [options] | forcehet run --scene FILE.toml
 forcehet figures STORE [--out DIR]
-forcehet show STORE
+forcehet show | verify | pack | validate | view STORE ...
 forcehet demo
 
 Bad input (an unknown scale, protocol or label, a store of another version or a corrupted
@@ -208,6 +209,15 @@ def _check_store(path: str, key: str) -> bool:
     return not existed
 
 
+def _default_key(kind: str, params: dict) -> str:
+    """run/<protocol>/<label, else the parameters given, else "defaults">/seed<k>."""
+    what = params.get("label") or "-".join(
+        f"{name}{value}" for name, value in sorted(params.items()) if name != "seed"
+    )
+    what = what.replace("/", "_") or "defaults"
+    return f"run/{kind}/{what}/seed{params['seed']}"
+
+
 def _cmd_run(args) -> int:
     from forcehet.store.results import Store
     from forcehet.study.jobs import run_job
@@ -221,7 +231,7 @@ def _cmd_run(args) -> int:
         if label not in LABELS:
             raise UsageError(f"--label must be one of {list(LABELS)}, got {label!r}")
     params.setdefault("seed", 0)
-    key = args.key or f"run/{kind}/{label or params.get('fraction', '')}/seed{params['seed']}"
+    key = args.key or _default_key(kind, params)
     created = _check_store(args.store, key) if args.store else False
     try:
         rec = run_job(Job(key, kind, params))
@@ -257,7 +267,11 @@ def _cmd_figures(args) -> int:
     out = _writable_dir(args.out or str(Path(args.store).parent))
     s = draw(Path(args.store), out, {"scale": "from store", "version": "", "time": ""})
     print(f"{len(s['figures']) // 2} figures in {out / 'figures'}")
-    return 1 if s["skipped"] else 0
+    # A store holds the data of some figures (a scale's, a single run's): the others are
+    # listed, and only a store that gives no figure at all is a failure.
+    for name, why in s["skipped"]:
+        print(f"forcehet: {name} not drawn: {why}", file=sys.stderr)
+    return 0 if s["figures"] else 1
 
 
 def _cmd_show(args) -> int:
@@ -327,6 +341,9 @@ def _cmd_validate(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from forcehet.relax.minimizers import METHODS
+    from forcehet.study.plan import ALL_SCALES, DESCRIPTIONS
+
     ap = _Parser(
         prog="forcehet", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
@@ -339,8 +356,6 @@ def build_parser() -> argparse.ArgumentParser:
         )
         parser.add_argument("--verbose", action="store_true", default=default, help="debug logging")
     sub = ap.add_subparsers(dest="command", required=True)
-
-    from forcehet.study.plan import ALL_SCALES, DESCRIPTIONS
 
     r = sub.add_parser(
         "reproduce",
@@ -381,13 +396,19 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--fraction", type=float)
     u.add_argument("--phi", type=float)
     u.add_argument("--seed", type=int)
-    u.add_argument("--method", choices=["fire", "cg", "md"])
+    u.add_argument(
+        "--method",
+        choices=METHODS,
+        help="relaxation (each protocol accepts its own subset; default: the protocol's)",
+    )
     u.add_argument("--store", help="HDF5 store to add the result to (checked before the run)")
     u.add_argument("--key", help="store key (default derived from the parameters)")
     u.set_defaults(func=_cmd_run)
 
     f = sub.add_parser(
-        "figures", parents=[common], help="redraw the figures from a store without recomputing"
+        "figures",
+        parents=[common],
+        help="redraw the figures a store has data for, without recomputing (exit 1 if none)",
     )
     f.add_argument("store")
     f.add_argument("--out", default=None)

@@ -33,6 +33,22 @@ DESCRIPTIONS = {
     "10 realisations (hours on one core, docs/bistability.md)",
 }
 
+#: The figures of a full reproduction, by the names figures.FIGURES gives them (written out
+#: here so that planning does not import matplotlib; a test holds the two equal).
+ALL_FIGURES = (
+    "fig1",
+    "fig2",
+    "fig3",
+    "fig4",
+    "fig5",
+    "fig6",
+    "fig7",
+    "fig8",
+    "fig9",
+    "fig10",
+    "fig_ordered_fraction",
+)
+
 
 @dataclass(frozen=True)
 class Job:
@@ -69,6 +85,14 @@ class Scale:
     @property
     def n(self) -> int:
         return 4 * self.cells**3
+
+    @property
+    def figures(self) -> tuple:
+        """The figures (names in figures.FIGURES) this scale's jobs give the data for:
+        all but Fig. 7 without sedimented packings and Fig. 8 without fig8."""
+        skip = {"fig7"} if not self.sediment_labels else set()
+        skip |= {"fig8"} if not self.fig8 else set()
+        return tuple(f for f in ALL_FIGURES if f not in skip)
 
 
 QUICK = Scale(
@@ -176,6 +200,11 @@ class PathsScale:
     @property
     def paths(self) -> tuple:
         return self.fast_paths + self.slow_paths
+
+    @property
+    def figures(self) -> tuple:
+        """The one figure of the bistability study: the ordered fraction per path."""
+        return ("fig_ordered_fraction",)
 
 
 PATHS_SCALE = PathsScale(

@@ -168,14 +168,15 @@ def compute(
     return done
 
 
-def draw(store_path: Path, out: Path, header: dict) -> dict:
-    """All figures and the summary from the store alone."""
+def draw(store_path: Path, out: Path, header: dict, figures=None) -> dict:
+    """The figures named (None: every one, figures.FIGURES) and the summary from the store
+    alone; "skipped" in the result lists the figures named that the store has no data for."""
     from forcehet.figures import draw_all
     from forcehet.store.results import Store
     from forcehet.study import summary
 
     with Store(store_path, mode="r") as store:
-        drawn = draw_all(store, out / "figures")
+        drawn = draw_all(store, out / "figures", only=figures)
         header = {**header, "configurations": len(list(store.keys()))}
         s = summary.write(drawn["data"], drawn["fits"], out, header)
     s["figures"] = [str(p) for p in drawn["paths"]]
@@ -200,7 +201,7 @@ def reproduce(
         "workers": workers,
     }
     try:
-        return draw(out / STORE_NAME, out, header)
+        return draw(out / STORE_NAME, out, header, get_scale(scale_name).figures)
     except (KeyboardInterrupt, Terminated) as stop:
         total = len(plan_jobs(get_scale(scale_name)))
         signum = getattr(stop, "signum", signal.SIGINT)
