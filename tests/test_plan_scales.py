@@ -153,3 +153,15 @@ def test_each_scale_names_the_figures_its_jobs_feed():
         assert scale(name).figures == FIGURES
     assert set(FIGURES) - set(STUDY.figures) == {"fig7", "fig8"}
     assert PATHS_SCALE.figures == ("fig_ordered_fraction",)
+
+
+def test_the_paths_scale_runs_in_priority_order_the_others_longest_first():
+    from forcehet.study.reproduce import run_order
+
+    js = jobs(PATHS_SCALE)
+    predicted = {j.key: float(i) for i, j in enumerate(js)}  # later jobs "cost" more
+    assert run_order(PATHS_SCALE, js, predicted) == js
+    study = jobs(STUDY)
+    cost = {j.key: float(len(j.key)) for j in study}
+    ordered = run_order(STUDY, study, cost)
+    assert [cost[j.key] for j in ordered] == sorted(cost.values(), reverse=True)

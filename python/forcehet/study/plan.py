@@ -192,6 +192,9 @@ class PathsScale:
     slow_paths: tuple  # keys of PATHS run after both protocols' fast paths
     slow_first_seeds: int  # seeds of the slow paths run before the rest
     protocols: tuple = ("i", "ii")
+    #: Run the jobs in the plan's order (not longest first): a run cut short then holds
+    #: the same seeds for every path of a block.
+    priority_order: bool = True
 
     @property
     def n(self) -> int:

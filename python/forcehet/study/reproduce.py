@@ -98,6 +98,16 @@ def _signals_deferred():
             signal.raise_signal(got[0])  # now, with the handler that was in force
 
 
+def run_order(s, todo: list, predicted: dict) -> list:
+    """The order to hand the jobs `todo` of scale s to the workers: longest first by the
+    predicted cost, so that the pool does not end waiting on one slow job; a scale whose
+    plan is in priority order (the paths scale) keeps it, so that a run cut short holds the
+    most important jobs."""
+    if getattr(s, "priority_order", False):
+        return list(todo)
+    return sorted(todo, key=lambda j: predicted[j.key], reverse=True)
+
+
 def compute(
     store_path: Path,
     scale_name: str,
@@ -124,10 +134,9 @@ def compute(
     with Store(store_path, mode="a") as store:
         todo = [j for j in plan if j.key not in store]
         before = len(plan) - len(todo)
-        # Longest first, so that the pool does not end waiting on one slow job.
         costs = CostModel()
         predicted = {j.key: costs.predict(j) for j in todo}
-        todo.sort(key=lambda j: predicted[j.key], reverse=True)
+        todo = run_order(get_scale(scale_name), todo, predicted)
         log.info(
             "%d configurations to compute, about %.0f CPU s by the cost model",
             len(todo),
