@@ -80,3 +80,20 @@ def test_a_store_with_no_figure_data_exits_1(tmp_path, capsys):
     assert "stored as run/amorphous/n64-phi0.64/seed1" in capsys.readouterr().out
     assert main(["--quiet", "figures", str(store), "--out", str(tmp_path)]) == 1
     assert "fig1 not drawn" in capsys.readouterr().err
+
+
+def test_only_runs_the_jobs_with_those_key_prefixes(tmp_path, capsys):
+    out = tmp_path / "part"
+    argv = ["--quiet", "reproduce", "--scale", "tiny", "--out", str(out), "--workers", "1"]
+    assert main([*argv, "--only", "i/C11/", "fcc/"]) == 0  # the figures it has data for
+    from forcehet.store import Store
+
+    with Store(out / STORE_NAME, mode="r") as store:
+        keys = sorted(store.keys())
+    assert keys == ["fcc/reference", "i/C11/seed0", "i/C11/seed1"]
+    assert (out / "figures" / "fig_ordered_fraction.png").is_file()
+    assert "fig1 not drawn" in capsys.readouterr().err
+    assert main([*argv, "--only", "i/C13/"]) == 2
+    assert "--only: no job of scale 'tiny' has a key starting with ['i/C13/']" in (
+        capsys.readouterr().err
+    )

@@ -1,10 +1,11 @@
 """The `forcehet` command line.
 
 forcehet reproduce --scale tiny|quick|paper|study|paths [--out DIR] [--workers N]
-                   [--estimate] [--scheduler ADDRESS]
+                   [--estimate] [--scheduler ADDRESS] [--only PREFIX ...]
 forcehet run PROTOCOL [options] | forcehet run --scene FILE.toml
 forcehet figures STORE [--out DIR]
-forcehet show | verify | pack | validate | view STORE ...
+forcehet validate STORE [STORE ...] [--out FILE]
+forcehet show | verify | pack | view STORE ...
 forcehet demo
 
 Bad input (an unknown scale, protocol or label, a store of another version or a corrupted
@@ -125,18 +126,31 @@ def _cmd_reproduce(args) -> int:
 
         store = Path(args.out) / STORE_NAME
         print(f"scale {args.scale}: the jobs not yet in {store}, by the cost model")
-        print(format_estimate(estimate(args.scale, store, workers=args.workers)))
+        print(format_estimate(estimate(args.scale, store, workers=args.workers, only=args.only)))
         return 0
     if args.scheduler is not None:
         _check_scheduler(args.scheduler)
     out = _writable_dir(args.out)
-    s = reproduce(args.scale, out, workers=args.workers, scheduler=args.scheduler, quiet=args.quiet)
+    try:
+        s = reproduce(
+            args.scale,
+            out,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            quiet=args.quiet,
+            only=args.only,
+        )
+    except ValueError as err:
+        if args.only is None or not str(err).startswith("only:"):
+            raise
+        raise UsageError(f"--{err}") from None
     print(f"{len(s['figures']) // 2} figures in {out / 'figures'}; summary in {out / 'summary.md'}")
-    if s["skipped"]:
-        for name, why in s["skipped"]:
-            print(f"forcehet: {name} not drawn: {why}", file=sys.stderr)
-        return 1
-    return 0
+    for name, why in s["skipped"]:
+        print(f"forcehet: {name} not drawn: {why}", file=sys.stderr)
+    # The scale's figures are all promised; with --only, those the store has data for.
+    if args.only is not None:
+        return 0 if s["figures"] else 1
+    return 1 if s["skipped"] else 0
 
 
 def _scene_from_args(args) -> tuple:
@@ -331,11 +345,13 @@ def _cmd_pack(args) -> int:
 def _cmd_validate(args) -> int:
     from forcehet.study.validation import write_report
 
-    if not Path(args.store).is_file():
-        raise UsageError(f"store {args.store}: no such file")
-    out = Path(args.out or Path(args.store).parent / "validation.md")
+    for store in args.store:
+        if not Path(store).is_file():
+            raise UsageError(f"store {store}: no such file")
+    out = Path(args.out or Path(args.store[0]).parent / "validation.md")
     _writable_dir(str(out.parent))
-    report = write_report(Path(args.store), out, command=f"forcehet validate {args.store}")
+    command = "forcehet validate " + " ".join(args.store)
+    report = write_report([Path(s) for s in args.store], out, command=command)
     print(f"validation report in {out} ({len(report.get('claims', report))} claims)")
     return 0
 
@@ -384,6 +400,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument(
         "--scheduler", default=None, help="Dask scheduler address (needs dask[distributed])"
+    )
+    r.add_argument(
+        "--only",
+        nargs="+",
+        metavar="PREFIX",
+        default=None,
+        help="run only the scale's jobs whose keys start with a PREFIX (e.g. iii/C2/ fig8/),\n"
+        "then draw the figures the store has data for",
     )
     r.set_defaults(func=_cmd_reproduce)
 
@@ -441,10 +465,16 @@ def build_parser() -> argparse.ArgumentParser:
     k.set_defaults(func=_cmd_pack)
 
     w = sub.add_parser(
-        "validate", parents=[common], help="the study's claims against a store, as Markdown"
+        "validate",
+        parents=[common],
+        help="the study's claims against a store (or several, read as one), as Markdown",
     )
-    w.add_argument("store")
-    w.add_argument("--out", default=None, help="report path (default STORE's folder)")
+    w.add_argument(
+        "store",
+        nargs="+",
+        help="stores; each group of records (i, ii, iii, fig8, ...) from the first that has it",
+    )
+    w.add_argument("--out", default=None, help="report path (default: the first STORE's folder)")
     w.set_defaults(func=_cmd_validate)
 
     d = sub.add_parser(

@@ -194,13 +194,32 @@ def draw(store_path: Path, out: Path, header: dict, figures=None) -> dict:
 
 
 def reproduce(
-    scale_name: str, out, *, workers: int = 1, scheduler=None, quiet: bool = False
+    scale_name: str, out, *, workers: int = 1, scheduler=None, quiet: bool = False, only=None
 ) -> dict:
-    """Compute what is missing, then draw. Returns the summary dict."""
+    """Compute what is missing, then draw. Returns the summary dict.
+
+    only: key prefixes (e.g. ["iii/C2/", "fig8/"]): run only the scale's jobs whose keys
+    start with one of them, then draw the figures the store has data for ("skipped" lists
+    the others); None: every job, then the scale's figures."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    n = compute(out / STORE_NAME, scale_name, workers=workers, scheduler=scheduler, quiet=quiet)
+    if only is not None:
+        only = [str(p) for p in only]
+        keys = [j.key for j in plan_jobs(get_scale(scale_name))]
+        unmatched = [p for p in only if not any(k.startswith(p) for k in keys)]
+        if unmatched:
+            raise ValueError(
+                f"only: no job of scale {scale_name!r} has a key starting with {unmatched}"
+            )
+    n = compute(
+        out / STORE_NAME,
+        scale_name,
+        workers=workers,
+        scheduler=scheduler,
+        quiet=quiet,
+        only=only,
+    )
     header = {
         "scale": scale_name,
         "version": __version__,
@@ -208,21 +227,26 @@ def reproduce(
         "time": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "wall_time": time.perf_counter() - t0,
         "workers": workers,
+        "only": only,
     }
     try:
-        return draw(out / STORE_NAME, out, header, get_scale(scale_name).figures)
+        figures = get_scale(scale_name).figures if only is None else None
+        return draw(out / STORE_NAME, out, header, figures)
     except (KeyboardInterrupt, Terminated) as stop:
         total = len(plan_jobs(get_scale(scale_name)))
         signum = getattr(stop, "signum", signal.SIGINT)
         raise Interrupted(signum, total, total, out / STORE_NAME, drawing=True) from None
 
 
-def estimate(scale_name: str, store_path=None, *, workers: int = 1) -> dict:
-    """The cost model's prediction for the jobs of a scale that the store (if given and
-    present) does not hold yet, before anything runs (study.costs.CostModel.estimate)."""
+def estimate(scale_name: str, store_path=None, *, workers: int = 1, only=None) -> dict:
+    """The cost model's prediction for the jobs of a scale (those whose keys start with one
+    of the prefixes `only`, if given) that the store (if given and present) does not hold
+    yet, before anything runs (study.costs.CostModel.estimate)."""
     from forcehet.store.results import Store
 
     plan = plan_jobs(get_scale(scale_name))
+    if only:
+        plan = [j for j in plan if any(j.key.startswith(p) for p in only)]
     if store_path is not None and Path(store_path).exists():
         with Store(store_path, mode="r") as store:
             plan = [j for j in plan if j.key not in store]

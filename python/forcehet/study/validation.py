@@ -401,25 +401,58 @@ def write_report(store_path, out_path, command: str | None = None) -> dict:
     """Validate the store at store_path and write the Markdown report to out_path.
 
     Args:
-        store_path: a forcehet store (study.h5 of `forcehet reproduce`).
+        store_path: a forcehet store (study.h5 of `forcehet reproduce`), or a list of them:
+            read as one (store.union.StoreUnion), each group of records from the first
+            store that holds it.
         out_path: the Markdown file to write (its folder is created).
         command: the command that made the store, written at the top.
 
     Returns:
-        {"claims": [...], "ordered": [...], "store": str, "scale": ...}; out_path also gets
-        a JSON twin (same name, .json).
+        {"claims": [...], "ordered": [...], "store": str, "scale": ..., "sources": [...]};
+        out_path also gets a JSON twin (same name, .json).
     """
-    from forcehet.store.results import Store
+    from contextlib import ExitStack
 
-    store_path, out_path = Path(store_path), Path(out_path)
-    with Store(store_path, mode="r") as store:
-        result = validate(store)
-        keys = list(store.keys())
-        scale = store.metadata_of(keys[0]).get("scale") if keys else None
-    result.update(store=str(store_path), scale=scale, configurations=len(keys))
+    from forcehet.store.results import Store
+    from forcehet.store.union import StoreUnion
+
+    paths = [Path(store_path)] if isinstance(store_path, (str, Path)) else list(store_path)
+    paths = [Path(p) for p in paths]
+    out_path = Path(out_path)
+    with ExitStack() as stack:
+        stores = [stack.enter_context(Store(p, mode="r")) for p in paths]
+        union = StoreUnion(stores)
+        result = validate(union)
+        keys = list(union.keys())
+        sources = []
+        for path, store in zip(paths, stores):
+            mine = [k for k in keys if union.source(k) is store]
+            groups = sorted({k.split("/", 1)[0] for k in mine})
+            scale = store.metadata_of(mine[0]).get("scale") if mine else None
+            sources.append(
+                {"store": str(path), "scale": scale, "configurations": len(mine), "groups": groups}
+            )
+    scale = " + ".join(dict.fromkeys(str(s["scale"]) for s in sources if s["configurations"]))
+    result.update(
+        store=" + ".join(str(p) for p in paths),
+        scale=scale,
+        configurations=len(keys),
+        sources=sources,
+    )
     md = ["# forcehet against the study's claims", ""]
     if command:
         md += [f"Made by: `{command}`", ""]
+    if len(paths) > 1:
+        md += [
+            "Stores, read as one (each group of records from the first store that holds it):",
+            "",
+            *(
+                f"- {s['store']}: scale {s['scale']}, {s['configurations']} configurations, "
+                f"groups {', '.join(s['groups']) or 'none'}"
+                for s in sources
+            ),
+            "",
+        ]
     md += [
         f"Store: {len(keys)} configurations, scale {scale}. Verdicts: "
         + ", ".join(f'"{v}"' for v in VERDICTS)
