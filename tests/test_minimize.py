@@ -195,3 +195,18 @@ def test_perturbed_small_crystal_relaxes_back(method, cells):
     np.testing.assert_allclose(res.pressure, 2 * np.sqrt(2) * 2 * (1 - a) / a**2, rtol=1e-9)
     assert res.contacts == 6 * p.n
     np.testing.assert_allclose(res.energy, forcehet.energy(res.packing), rtol=1e-12)
+
+
+def test_cg_line_search_never_sticks_at_zero_step():
+    # Protocol (ii) C11 at N = 256, seed 0: a secant through two points past the line's
+    # minimum once pointed behind alpha = 0, and CG then stood still for its whole step
+    # budget (max |F| 3.9e-3 after 1e6 steps). FIRE and L-BFGS reach the minimum in a few
+    # hundred steps; CG must too, and to the same energy.
+    import warnings
+
+    start = forcehet.protocols.bidisperse(4, label="C11", seed=0, method="lbfgs")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a ConvergenceWarning fails the test
+        cg = forcehet.minimize(start.initial, method="cg", max_steps=20_000)
+    assert cg.converged and cg.steps < 5_000
+    assert cg.energy == pytest.approx(start.minimization.energy, rel=1e-12)

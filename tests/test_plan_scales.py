@@ -1,4 +1,4 @@
-"""The partial scales of the plan: "study" (Figs. 1-3, 5, 6, 9, 10 at the study's sizes) and
+"""The partial scales of the plan: "study" (Figs. 1-6, 9, 10 at the study's sizes) and
 "paths" (the bistability study, one job per relaxation path)."""
 
 import dataclasses

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <new>
 #include <string>
 #include <utility>
@@ -545,6 +546,11 @@ class CgMethod {
     vec::each(n_, [&](long k) { x0p[k] = xp[k]; });
     double a_prev = 0.0, g_prev = g0;
     double a = std::min(alpha_guess_, cp_.max_move / dmax);
+    // The bracket of the zero seen so far: g(lo) > 0 (lo = 0 to start), g(hi) < 0 (hi = inf
+    // until found). Along a line that crosses contacts g is only piecewise linear, and a
+    // secant through two points on one side of the zero can point behind alpha = 0; the
+    // search then bisects the bracket instead (from 0 it could never move again).
+    double lo = 0.0, hi = std::numeric_limits<double>::infinity();
     const bool totals = stop_.etol > 0.0 || detail::totals_step(stop_, s.step);
     auto evaluate = [&] {
       s.ev = totals ? ff_.compute(x_, ftrial_) : ff_.compute_forces(x_, ftrial_);
@@ -558,6 +564,10 @@ class CgMethod {
       evaluate();
       const double g = vec::dot(ftrial_.data(), dp, n_);
       if (std::abs(g) <= cp_.line_tol * g0) break;
+      if (g > 0.0)
+        lo = std::max(lo, a);
+      else
+        hi = std::min(hi, a);
       double a_next;
       if (g_prev - g > 0.0) {
         a_next = a - g * (a - a_prev) / (g - g_prev);
@@ -568,7 +578,8 @@ class CgMethod {
       }
       a_prev = a;
       g_prev = g;
-      a = std::max(a_next, 0.0);
+      if (!(a_next > 0.0)) a_next = std::isfinite(hi) ? 0.5 * (lo + hi) : 2.0 * std::max(lo, a);
+      a = a_next;
       if (it + 1 == cp_.line_max) {  // evaluate at the last estimate so x and forces agree
         move_to(a);
         evaluate();

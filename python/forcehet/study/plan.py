@@ -4,7 +4,7 @@ A Job is a pure function of its parameters (every random choice is seeded by the
 same plan gives the same results whichever executor runs it and in whatever order.
 
 Scales: "tiny", "quick" and "paper" run every figure; "study" runs the figures of protocols
-(i) and (ii), the amorphous packings and the low modes (Figs. 1-3, 5, 6, 9, 10) at the study's
+(i) and (ii), the amorphous packings and the low modes (Figs. 1-6, 9, 10) at the study's
 N = 16,384 and 5 realisations, without protocol (iii), Fig. 8 and the MD variants; "paths"
 is the bistability study: protocols (i) and (ii), C6..C12, ten realisations, one job per
 relaxation path (see PATHS), listed in priority order so that a run cut short holds the most
@@ -27,8 +27,8 @@ DESCRIPTIONS = {
     "tiny": "seconds; N = 108, for tests and smoke runs, not the study's physics",
     "quick": "minutes; N = 2048, every figure with the study's trends",
     "paper": "hours to days; the study's sizes and ensembles",
-    "study": "Figs. 1-3, 5, 6, 9, 10 at N = 16,384 with 5 realisations (about half an hour "
-    "on 2 cores, docs/performance.md)",
+    "study": "Figs. 1-6, 9, 10 at N = 16,384 with 5 realisations (20 minutes on 2 idle "
+    "cores, docs/performance.md)",
     "paths": "ordered fraction of protocols (i), (ii) C6..C12 per relaxation path, N = 16,384, "
     "10 realisations (hours on one core, docs/bistability.md)",
 }
