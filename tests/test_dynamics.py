@@ -179,13 +179,13 @@ def test_bad_input_names_the_parameter():
     stiff = fh.Model(k=1e16)
     with pytest.raises(ValueError, match=r"damping must be in \[0.0, 1e\+100\]"):
         run_md(p, 0, model=stiff, damping=1.8e300)
-    with pytest.raises(ValueError, match="damping"):
+    with pytest.raises(ValueError, match=r"damping must be in \(0.0, 1e\+100\]"):
         quench(p, model=stiff, damping=1.8e300)
-    with pytest.raises(ValueError, match="temperature"):
+    with pytest.raises(ValueError, match=r"temperature must be in \[0.0, 1e\+100\]"):
         run_md(p, 1, model=stiff, damping=1.0, temperature=1e300)
-    with pytest.raises(ValueError, match="ke_tol"):
+    with pytest.raises(ValueError, match=r"ke_tol must be in \(0.0, 1e\+100\]"):
         quench(p, model=stiff, ke_tol=1e300)
-    with pytest.raises(ValueError, match="velocities"):
+    with pytest.raises(ValueError, match=r"velocities must be in \[-1e\+100, 1e\+100\]"):
         run_md(p, 1, model=stiff, velocities=np.full((p.n, 3), 1e300))
     # the core checks too, naming the parameter
     par = _core.MdParams()

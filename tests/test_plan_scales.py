@@ -38,7 +38,7 @@ def test_keys_unique_and_seeds_integers(name):
             assert isinstance(j.params["seed"], int) and j.params["seed"] >= 0
 
 
-def test_study_scale_is_the_papers_jobs_of_figs_1_to_3_5_6_9_10():
+def test_study_scale_is_the_papers_jobs_of_figs_1_to_6_9_10():
     js = jobs(STUDY)
     paper = {j.key: j for j in jobs(PAPER)}
     # each job is the paper scale's job of the same key, unchanged
@@ -165,3 +165,19 @@ def test_the_paths_scale_runs_in_priority_order_the_others_longest_first():
     cost = {j.key: float(len(j.key)) for j in study}
     ordered = run_order(STUDY, study, cost)
     assert [cost[j.key] for j in ordered] == sorted(cost.values(), reverse=True)
+
+
+def test_only_selects_whole_key_segments():
+    from forcehet.study.plan import key_matches, select
+
+    assert key_matches("i/C1/seed0", "i/C1") and key_matches("i/C1/seed0", "i/C1/")
+    assert not key_matches("i/C10/seed0", "i/C1")
+    assert key_matches("fcc/reference", "fcc/reference")
+    plan = jobs(scale("tiny"))
+    picked = select(plan, ["i/C1", "fig8"])
+    assert {j.key for j in picked} == {j.key for j in plan if j.key.startswith(("i/C1/", "fig8/"))}
+    assert not any(j.key.startswith("i/C10/") for j in picked)
+    with pytest.raises(ValueError, match=r"no job has a key under \['i/C13'\]"):
+        select(plan, ["i/C1", "i/C13"])
+    with pytest.raises(ValueError, match="at least one"):
+        select(plan, [])

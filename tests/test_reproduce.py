@@ -62,7 +62,8 @@ def test_a_partial_store_draws_its_figures_and_lists_the_others(tmp_path, capsys
     store = tmp_path / "one.h5"
     argv = ["--quiet", "run", "vacancies", "--cells", "3", "--label", "C11", "--seed", "0"]
     assert main([*argv, "--method", "lbfgs", "--store", str(store)]) == 0
-    capsys.readouterr()
+    # the default key names every parameter given, so another method gets another key
+    assert "stored as run/vacancies/C11-cells3-methodlbfgs/seed0" in capsys.readouterr().out
     assert main(["--quiet", "figures", str(store), "--out", str(tmp_path / "all")]) == 0
     err = capsys.readouterr().err
     assert "fig1 not drawn" in err and "fig_ordered_fraction" not in err
@@ -93,7 +94,6 @@ def test_only_runs_the_jobs_with_those_key_prefixes(tmp_path, capsys):
     assert keys == ["fcc/reference", "i/C11/seed0", "i/C11/seed1"]
     assert (out / "figures" / "fig_ordered_fraction.png").is_file()
     assert "fig1 not drawn" in capsys.readouterr().err
-    assert main([*argv, "--only", "i/C13/"]) == 2
-    assert "--only: no job of scale 'tiny' has a key starting with ['i/C13/']" in (
-        capsys.readouterr().err
-    )
+    assert main([*argv, "--only", "i/C13"]) == 2
+    assert "--only: no job has a key under ['i/C13'] of scale 'tiny'" in capsys.readouterr().err
+    assert main([*argv, "--estimate", "--only", "i/C13"]) == 2

@@ -58,6 +58,16 @@ def test_each_group_from_the_first_store_that_holds_it(two_stores):
         StoreUnion([])
 
 
+def test_the_fcc_reference_comes_with_protocol_i(two_stores, tmp_path):
+    a, b = two_stores
+    with Store(b, mode="a") as s:
+        s.write("fcc/reference", **record(2.0))
+    with Store(a, mode="r") as sa, Store(b, mode="r") as sb:
+        # a gives protocol (i), so b's reference (another scale's crystal) is not taken
+        assert "fcc/reference" not in StoreUnion([sa, sb])
+        assert StoreUnion([sb, sa]).source("fcc/reference") is sb
+
+
 def test_validate_reads_two_stores_as_one(tmp_path, capsys):
     # real records (forcehet run): protocol (i) in a, protocols (i) and (ii) in b
     a, b = tmp_path / "a.h5", tmp_path / "b.h5"

@@ -120,6 +120,13 @@ def _cmd_reproduce(args) -> int:
         raise UsageError(f"--scale must be one of {list(ALL_SCALES)}, got {args.scale!r}")
     if args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    if args.only is not None:
+        from forcehet.study.plan import jobs, scale, select
+
+        try:
+            select(jobs(scale(args.scale)), args.only)
+        except ValueError as err:
+            raise UsageError(f"--{err} of scale {args.scale!r}") from None
     if args.estimate:
         from forcehet.study.costs import format_estimate
         from forcehet.study.reproduce import STORE_NAME, estimate
@@ -131,23 +138,18 @@ def _cmd_reproduce(args) -> int:
     if args.scheduler is not None:
         _check_scheduler(args.scheduler)
     out = _writable_dir(args.out)
-    try:
-        s = reproduce(
-            args.scale,
-            out,
-            workers=args.workers,
-            scheduler=args.scheduler,
-            quiet=args.quiet,
-            only=args.only,
-        )
-    except ValueError as err:
-        if args.only is None or not str(err).startswith("only:"):
-            raise
-        raise UsageError(f"--{err}") from None
+    s = reproduce(
+        args.scale,
+        out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        quiet=args.quiet,
+        only=args.only,
+    )
     print(f"{len(s['figures']) // 2} figures in {out / 'figures'}; summary in {out / 'summary.md'}")
     for name, why in s["skipped"]:
         print(f"forcehet: {name} not drawn: {why}", file=sys.stderr)
-    # The scale's figures are all promised; with --only, those the store has data for.
+    # The scale's figures are all promised; with --only, those the jobs run have data for.
     if args.only is not None:
         return 0 if s["figures"] else 1
     return 1 if s["skipped"] else 0
@@ -224,11 +226,23 @@ def _check_store(path: str, key: str) -> bool:
 
 
 def _default_key(kind: str, params: dict) -> str:
-    """run/<protocol>/<label, else the parameters given, else "defaults">/seed<k>."""
-    what = params.get("label") or "-".join(
-        f"{name}{value}" for name, value in sorted(params.items()) if name != "seed"
-    )
-    what = what.replace("/", "_") or "defaults"
+    """run/<protocol>/<label>-<the other parameters given>/seed<k>, e.g.
+    run/vacancies/C6-cells8-methodcg/seed3 or run/sediment/cells3x3x10-fraction0.06/seed0
+    ("defaults" when nothing but the seed was given), so that runs that differ in any
+    parameter get different keys."""
+
+    def text(value) -> str:
+        if isinstance(value, (list, tuple)):
+            return "x".join(text(v) for v in value)
+        return str(value)
+
+    parts = [text(params["label"])] if params.get("label") else []
+    parts += [
+        f"{name}{text(value)}"
+        for name, value in sorted(params.items())
+        if name not in ("seed", "label")
+    ]
+    what = "-".join(parts).replace("/", "_") or "defaults"
     return f"run/{kind}/{what}/seed{params['seed']}"
 
 
@@ -406,8 +420,8 @@ def build_parser() -> argparse.ArgumentParser:
         nargs="+",
         metavar="PREFIX",
         default=None,
-        help="run only the scale's jobs whose keys start with a PREFIX (e.g. iii/C2/ fig8/),\n"
-        "then draw the figures the store has data for",
+        help="run only the scale's jobs under these key prefixes of whole segments\n"
+        "(e.g. iii/C2 fig8; i/C1 is not i/C10), then draw the scale's figures that have data",
     )
     r.set_defaults(func=_cmd_reproduce)
 

@@ -65,7 +65,7 @@ def draw_all(store, out, only=None) -> dict:
             with style():
                 result = fn(data, out)
         except (KeyError, ValueError, IndexError) as err:
-            log.warning("%s not drawn: %s", name, err)
+            log.debug("%s not drawn: %s", name, err)  # the caller reports "skipped"
             skipped.append((name, str(err)))
             continue
         if name == "fig10":

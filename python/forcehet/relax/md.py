@@ -210,7 +210,8 @@ def run_md(
             damping > 0.
         seed: seed of the Langevin noise (an int >= 0, a SeedSequence or a Generator, stored
             as the int it gives): same seed, same trajectory.
-        velocities: (N, 3) initial velocities (d0 sqrt(k / m)); None: at rest.
+        velocities: (N, 3) initial velocities (d0 sqrt(k / m)), each component within
+            +-MAX_MODEL_UNITS; None: at rest.
         record_every: record energy and kinetic energy every so many steps (0: never).
         progress: True (log progress), or a callable(dict) every progress_every steps
             that may return False to stop.
@@ -298,8 +299,10 @@ def quench(
         model: as in run_md; gravity and a base make this a sedimentation.
         damping: 0 < gamma <= MAX_MODEL_UNITS (sqrt(k / m)), viscous force -gamma m v.
         dt: time step (None: default_dt).
-        ke_tol: static needs K / N <= ke_tol (k d0^2); None: F_tol^2 / k.
-        velocities: (N, 3) initial velocities (None: at rest).
+        ke_tol: static needs K / N <= ke_tol (k d0^2), 0 < ke_tol <= MAX_MODEL_UNITS;
+            None: F_tol^2 / k.
+        velocities: (N, 3) initial velocities, components within +-MAX_MODEL_UNITS (None:
+            at rest).
 
     Returns:
         MinimizeResult with method "md", stopped_by "static" when converged (else

@@ -4,12 +4,23 @@ from the first store that holds it.
 The rule is per group, not per key, so that no group mixes records of two stores (two scales
 of one protocol would otherwise be averaged together): `forcehet validate study.h5
 paper-part.h5` takes protocols (i), (ii) and the amorphous packings from the study scale and
-only what the study scale lacks (protocol iii, Fig. 8) from the second store.
+only what the study scale lacks (protocol iii, Fig. 8) from the second store. The fcc
+reference ("fcc/...") belongs to group "i": protocol (i)'s modes are measured against it, so
+it always comes from the store that gives protocol (i).
 """
 
 from __future__ import annotations
 
 from forcehet.store.results import Store
+
+#: Groups read together with another: the fcc reference with protocol (i).
+GROUP_OF = {"fcc": "i"}
+
+
+def group_of(key: str) -> str:
+    """The group a key belongs to: its first segment, the fcc reference's being "i"."""
+    first = key.split("/", 1)[0]
+    return GROUP_OF.get(first, first)
 
 
 class StoreUnion:
@@ -24,10 +35,10 @@ class StoreUnion:
         self._owner = {}  # key -> the store it is read from
         taken = set()
         for store in self.stores:
-            mine = [k for k in store.keys() if k.split("/", 1)[0] not in taken]
+            mine = [k for k in store.keys() if group_of(k) not in taken]
             for key in mine:
                 self._owner[key] = store
-            taken |= {k.split("/", 1)[0] for k in mine}
+            taken |= {group_of(k) for k in mine}
 
     def keys(self):
         return iter(self._owner)

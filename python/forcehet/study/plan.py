@@ -90,7 +90,7 @@ class Scale:
     def figures(self) -> tuple:
         """The figures (names in figures.FIGURES) this scale's jobs give the data for:
         all but Fig. 7 without sedimented packings and Fig. 8 without fig8."""
-        skip = {"fig7"} if not self.sediment_labels else set()
+        skip = {"fig7"} if not (self.sediment_labels and self.sediment_seeds) else set()
         skip |= {"fig8"} if not self.fig8 else set()
         return tuple(f for f in ALL_FIGURES if f not in skip)
 
@@ -266,6 +266,25 @@ def _path_jobs(s: PathsScale) -> list:
                     for path in paths:
                         out.append(path_job(s, proto, path, label, seed))
     return out
+
+
+def key_matches(key: str, prefix: str) -> bool:
+    """Whether a store key lies under a prefix of whole segments: "i/C1" (or "i/C1/") matches
+    "i/C1/seed0" but not "i/C10/seed0"; a full key matches itself."""
+    prefix = prefix.rstrip("/")
+    return key == prefix or key.startswith(prefix + "/")
+
+
+def select(plan: list, only) -> list:
+    """The jobs of `plan` whose keys lie under one of the prefixes `only` (key_matches);
+    ValueError naming the prefixes that match no job, or when `only` is empty."""
+    only = [str(p) for p in only]
+    if not only:
+        raise ValueError("only: give at least one key prefix")
+    unmatched = [p for p in only if not any(key_matches(j.key, p) for j in plan)]
+    if unmatched:
+        raise ValueError(f"only: no job has a key under {unmatched}")
+    return [j for j in plan if any(key_matches(j.key, p) for p in only)]
 
 
 def jobs(s) -> list:

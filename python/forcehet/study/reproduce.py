@@ -15,6 +15,7 @@ from forcehet import __version__
 from forcehet.study.costs import CostModel
 from forcehet.study.plan import jobs as plan_jobs
 from forcehet.study.plan import scale as get_scale
+from forcehet.study.plan import select
 from forcehet.study.sweep import Terminated, run_jobs
 
 log = logging.getLogger(__name__)
@@ -129,8 +130,8 @@ def compute(
     from forcehet.store.results import Store
 
     plan = plan_jobs(get_scale(scale_name))
-    if only:
-        plan = [j for j in plan if any(j.key.startswith(p) for p in only)]
+    if only is not None:
+        plan = select(plan, only)
     with Store(store_path, mode="a") as store:
         todo = [j for j in plan if j.key not in store]
         before = len(plan) - len(todo)
@@ -198,20 +199,16 @@ def reproduce(
 ) -> dict:
     """Compute what is missing, then draw. Returns the summary dict.
 
-    only: key prefixes (e.g. ["iii/C2/", "fig8/"]): run only the scale's jobs whose keys
-    start with one of them, then draw the figures the store has data for ("skipped" lists
-    the others); None: every job, then the scale's figures."""
+    only: key prefixes of whole segments (e.g. ["iii/C2", "fig8"], plan.key_matches): run
+    only the scale's jobs under them (ValueError naming a prefix that matches none); None:
+    every job. Then the scale's figures are drawn; "skipped" lists those the store has no
+    data for."""
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
     if only is not None:
         only = [str(p) for p in only]
-        keys = [j.key for j in plan_jobs(get_scale(scale_name))]
-        unmatched = [p for p in only if not any(k.startswith(p) for k in keys)]
-        if unmatched:
-            raise ValueError(
-                f"only: no job of scale {scale_name!r} has a key starting with {unmatched}"
-            )
+        select(plan_jobs(get_scale(scale_name)), only)  # refuse a bad prefix before any work
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
     n = compute(
         out / STORE_NAME,
         scale_name,
@@ -230,8 +227,7 @@ def reproduce(
         "only": only,
     }
     try:
-        figures = get_scale(scale_name).figures if only is None else None
-        return draw(out / STORE_NAME, out, header, figures)
+        return draw(out / STORE_NAME, out, header, get_scale(scale_name).figures)
     except (KeyboardInterrupt, Terminated) as stop:
         total = len(plan_jobs(get_scale(scale_name)))
         signum = getattr(stop, "signum", signal.SIGINT)
@@ -239,14 +235,14 @@ def reproduce(
 
 
 def estimate(scale_name: str, store_path=None, *, workers: int = 1, only=None) -> dict:
-    """The cost model's prediction for the jobs of a scale (those whose keys start with one
-    of the prefixes `only`, if given) that the store (if given and present) does not hold
+    """The cost model's prediction for the jobs of a scale (those under the key prefixes
+    `only`, if given: plan.select) that the store (if given and present) does not hold
     yet, before anything runs (study.costs.CostModel.estimate)."""
     from forcehet.store.results import Store
 
     plan = plan_jobs(get_scale(scale_name))
-    if only:
-        plan = [j for j in plan if any(j.key.startswith(p) for p in only)]
+    if only is not None:
+        plan = select(plan, only)
     if store_path is not None and Path(store_path).exists():
         with Store(store_path, mode="r") as store:
             plan = [j for j in plan if j.key not in store]

@@ -432,7 +432,8 @@ def write_report(store_path, out_path, command: str | None = None) -> dict:
             sources.append(
                 {"store": str(path), "scale": scale, "configurations": len(mine), "groups": groups}
             )
-    scale = " + ".join(dict.fromkeys(str(s["scale"]) for s in sources if s["configurations"]))
+    scales = [s["scale"] for s in sources if s["configurations"] and s["scale"] is not None]
+    scale = " + ".join(dict.fromkeys(map(str, scales))) or None
     result.update(
         store=" + ".join(str(p) for p in paths),
         scale=scale,
