@@ -1,18 +1,18 @@
-"""The bistability study (scale "paths" of forcehet.study.plan): cost per relaxation path, the
-runs themselves, and the tables of docs/bistability.md, all through the store.
+"""The tables and the figure of docs/bistability.md, from a store of the bistability study
+(scale "paths" of forcehet.study.plan).
 
-Usage (PYTHONPATH=python, from the repository root):
+Run the study itself with the command line (it skips what the store holds and runs in the
+plan's priority order, so a run cut short keeps the same seeds on every path):
 
-  python3 benchmarks/bistability.py cost  --store DIR/study.h5 [--labels C8 C11 C12]
-      one job per path (protocol (i), seed 0) of the given labels, timed (process and wall
-      seconds), written to the store like `forcehet reproduce --scale paths` writes it and
-      to benchmarks/out/bistability_cost.json.
-  python3 benchmarks/bistability.py run   --store DIR/study.h5 [--only PREFIX ...]
-      the jobs of the "paths" scale the store does not hold, in the plan's priority order,
-      serially (one core); SIGTERM or Ctrl-C stops it keeping every stored record.
-  python3 benchmarks/bistability.py table --store DIR/study.h5 [--md docs/bistability.md]
-      the ordered count per protocol, label and path, and each state's mean and spread of
-      delta z and of the collinear fraction; the figure fig_ordered_fraction from the store.
+  forcehet reproduce --scale paths --out DIR --workers 2
+
+Then (PYTHONPATH=python, from the repository root):
+
+  python3 benchmarks/bistability.py table --store DIR/study.h5 [--figures DIR]
+
+prints the ordered count per protocol, label and path; each state's mean and spread of delta
+z and of the collinear fraction; each path against CG; the mean processor seconds per job;
+and with --figures draws fig_ordered_fraction from the store.
 
 The classification is forcehet.analysis.order.ordered (crystal-like fraction >= 0.5).
 """
@@ -20,75 +20,13 @@ The classification is forcehet.analysis.order.ordered (crystal-like fraction >= 
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import platform
-import time
 from pathlib import Path
 
 import numpy as np
 
 from forcehet.analysis.order import ordered
 from forcehet.store.results import Store
-from forcehet.study.jobs import run_job
-from forcehet.study.plan import PATH_PROTOCOLS, PATHS, PATHS_SCALE, path_job
-
-OUT = Path(__file__).resolve().parent / "out"
-
-
-def _write(store: Store, rec: dict) -> None:
-    store.write(
-        rec["key"],
-        packing=rec["packing"],
-        contacts=rec["contacts"],
-        observables=rec["observables"],
-        relaxation=rec["relaxation"],
-        metadata={**rec["metadata"], "scale": PATHS_SCALE.name},
-    )
-
-
-def cost(store_path: Path, labels, paths, proto: str, seed: int) -> list:
-    """Time one job per (label, path); store it; return one row per job."""
-    from forcehet.study.sweep import run_pinned
-
-    rows = []
-    with Store(store_path, mode="a") as store:
-        for label in labels:
-            for path in paths:
-                job = path_job(PATHS_SCALE, proto, path, label, seed)
-                if job.key in store:
-                    print(f"{job.key} already stored, skipped", flush=True)
-                    continue
-                t0, c0 = time.perf_counter(), time.process_time()
-                rec = run_pinned(run_job, job)
-                wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-                _write(store, rec)
-                obs, rel = rec["observables"], rec["relaxation"]
-                row = dict(
-                    key=job.key,
-                    cpu_seconds=cpu,
-                    wall_seconds=wall,
-                    n=int(rec["packing"].n),
-                    steps=int(rel.get("steps", -1)),
-                    converged=bool(rel.get("converged", False)),
-                    stopped_by=str(rel.get("stopped_by", "")),
-                    delta_z=float(obs["delta_z"]),
-                    collinear_fraction=float(obs["collinear_fraction"]),
-                    crystalline_fraction=float(obs["crystalline_fraction"]),
-                    ordered=bool(ordered(obs)),
-                )
-                rows.append(row)
-                print(json.dumps(row), flush=True)
-    return rows
-
-
-def run(store_path: Path, only) -> int:
-    """The paths scale's missing jobs, serially, in priority order."""
-    from forcehet.study.reproduce import compute
-    from forcehet.study.sweep import raise_on_sigterm
-
-    with raise_on_sigterm():
-        return compute(store_path, PATHS_SCALE.name, workers=1, quiet=True, only=only)
+from forcehet.study.plan import PATH_PROTOCOLS, PATHS, PATHS_SCALE
 
 
 def _path_of(key: str) -> tuple:
@@ -99,7 +37,7 @@ def _path_of(key: str) -> tuple:
 
 def collect(store: Store) -> dict:
     """(protocol, path, label) -> list of (seed, ordered, delta z, collinear fraction,
-    crystal-like fraction, converged, wall seconds)."""
+    crystal-like fraction, converged, processor seconds)."""
     out = {}
     for key in store.keys("paths/"):
         proto, path, label, seed = _path_of(key)
@@ -113,7 +51,7 @@ def collect(store: Store) -> dict:
                 float(o["collinear_fraction"]),
                 float(o["crystalline_fraction"]),
                 bool(rec.relaxation.get("converged", False)),
-                float(rec.metadata.get("wall_time", np.nan)),
+                float(rec.metadata.get("cpu_time", np.nan)),
             )
         )
     return {k: sorted(v) for k, v in out.items()}
@@ -216,7 +154,7 @@ def compare(table: dict, reference: str = "cg") -> str:
 
 
 def cost_table(table: dict) -> str:
-    """Mean stored wall seconds per job, per protocol, path and label."""
+    """Mean stored processor seconds per job, per protocol, path and label."""
     lines = ["| protocol | path | " + " | ".join(PATHS_SCALE.labels) + " |"]
     lines.append("|---|---|" + "---|" * len(PATHS_SCALE.labels))
     for proto in PATH_PROTOCOLS:
@@ -240,34 +178,18 @@ def draw(store_path: Path, out: Path) -> list:
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("command", choices=("cost", "run", "table"))
+    ap.add_argument("command", choices=("table",))
     ap.add_argument("--store", required=True, type=Path)
-    ap.add_argument("--labels", nargs="+", default=["C8", "C11", "C12"])
-    ap.add_argument("--paths", nargs="+", default=list(PATHS), choices=list(PATHS))
-    ap.add_argument("--proto", default="i", choices=list(PATH_PROTOCOLS))
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--only", nargs="+", default=None, help="key prefixes (run)")
-    ap.add_argument("--figures", type=Path, default=None, help="folder for the figure (table)")
+    ap.add_argument("--figures", type=Path, default=None, help="folder for the figure")
     args = ap.parse_args()
-    if args.command == "cost":
-        rows = cost(args.store, args.labels, args.paths, args.proto, args.seed)
-        OUT.mkdir(exist_ok=True)
-        path = OUT / "bistability_cost.json"
-        old = json.loads(path.read_text())["rows"] if path.exists() else []
-        meta = dict(host=platform.node(), cpus=os.cpu_count(), load=os.getloadavg())
-        path.write_text(json.dumps({"meta": meta, "rows": old + rows}, indent=1))
-    elif args.command == "run":
-        n = run(args.store, args.only)
-        print(f"{n} configurations computed")
-    else:
-        with Store(args.store, mode="r") as store:
-            table = collect(store)
-        print(summary(table), end="\n\n")
-        print(markdown(table))
-        print(compare(table), end="\n\n")
-        print(cost_table(table))
-        if args.figures is not None:
-            print(draw(args.store, args.figures))
+    with Store(args.store, mode="r") as store:
+        table = collect(store)
+    print(summary(table), end="\n\n")
+    print(markdown(table))
+    print(compare(table), end="\n\n")
+    print(cost_table(table))
+    if args.figures is not None:
+        print(draw(args.store, args.figures))
 
 
 if __name__ == "__main__":
