@@ -106,3 +106,50 @@ def test_amorphous_sediment_small():
 def test_amorphous_sediment_near_064():
     r = sediment_amorphous(4000, width=12.0, seed=2)
     assert r.jammed and 0.62 < r.phi_bulk < 0.66
+
+
+@pytest.mark.parametrize("method", ["fire", "cg", "lbfgs"])
+def test_minimisers_under_gravity_reach_the_static_column(method):
+    # A column lifted 0.3 d0 off the base, minimised under gravity: the base carries the
+    # whole weight N m g and every net force (pair + gravity + base) vanishes.
+    p = fh.fcc((3, 3, 4))
+    x = p.positions.copy()
+    x[:, 2] += 0.8 - x[:, 2].min()
+    lifted = fh.Packing(x, p.radii, p.box * [1, 1, 2], (True, True, False))
+    model = fh.Model(gravity=G, base_z=0.0)
+    r = fh.minimize(lifted, method=method, model=model, ftol=1e-10)
+    assert r.converged and r.extra["gravity"] == G
+    load = fh._core.scene_evaluate(
+        r.packing.positions, r.packing.radii, r.packing.box, r.packing.periodic,
+        "harmonic", 1.0, G, 0.0,
+    )  # fmt: skip
+    assert load["base_force"] == pytest.approx(lifted.n * G, rel=1e-9)
+    assert np.abs(load["forces"]).max() <= 1e-10 * r.mean_contact_force * 10
+    assert r.energy == pytest.approx(load["energy"], rel=1e-12)  # the scene's energy
+    # the same column by damped MD ends in the same minimum (a crystal under its weight)
+    md = fh.minimize(lifted, method="md", model=model, ftol=1e-10)
+    assert r.energy == pytest.approx(md.energy, rel=1e-9)
+
+
+def test_newton_and_periodic_z_refuse_gravity():
+    p = fh.fcc(2)
+    open_z = fh.Packing(p.positions, p.radii, p.box, (True, True, False))
+    with pytest.raises(ValueError, match="newton"):
+        fh.minimize(open_z, method="newton", model=fh.Model(gravity=G, base_z=0.0))
+    with pytest.raises(ValueError, match="z open"):
+        fh.minimize(p, method="fire", model=fh.Model(gravity=G, base_z=0.0))
+
+
+def test_a_sedimentation_finished_by_a_minimiser():
+    md = sediment((3, 3, 6), label="C6", gravity=G, seed=1, window=(1.0, 1.0))
+    fin = sediment((3, 3, 6), label="C6", gravity=G, seed=1, window=(1.0, 1.0), finish="fire")
+    assert fin.jammed and fin.minimization.method == "fire" and fin.minimization.converged
+    assert fin.params["finish"] == "fire" and "finish" not in md.params
+    assert fin.details["md_steps"] < md.details["md_steps"] and fin.details["finish_steps"] > 0
+    assert md.details["finish_steps"] == 0
+    assert fin.base_force == pytest.approx(fin.packing.n * G, rel=1e-6)
+    assert fin.phi_bulk == pytest.approx(md.phi_bulk, abs=0.01)
+    with pytest.raises(ValueError, match="finish must be one of"):
+        sediment((3, 3, 6), label="C6", gravity=G, seed=1, window=(1.0, 1.0), finish="md")
+    with pytest.raises(ValueError, match="settle_ftol"):
+        sediment((3, 3, 6), gravity=G, seed=1, window=(1.0, 1.0), finish="fire", settle_ftol=2)

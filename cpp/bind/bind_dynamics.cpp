@@ -10,41 +10,11 @@
 #include "forcehet/forces.hpp"
 #include "forcehet/integrate.hpp"
 #include "progress.hpp"
+#include "scene.hpp"
 
 namespace forcehet::bind {
 
 namespace {
-
-/// The run for one pair potential: only the external terms the scene declares are compiled
-/// into its force loop (a periodic scene gets ForceField<Pot>, the minimisers' type).
-template <class Pot>
-MdResult run_scene(const Pot& pot, const Eigen::VectorXd& radii, const Box& box, double skin,
-                   double gravity, bool has_base, double base_z, Eigen::Map<Positions>& x,
-                   Eigen::Map<Positions>& v, const MdParams& params, double dt_limit,
-                   const RunHooks& hooks) {
-  if (!has_base) {
-    ForceField ff(pot, radii, box, skin);
-    return run_md(ff, x, v, params, dt_limit, pot.k, hooks);
-  }
-  const FlatBase<Pot> base{pot, base_z};
-  if (gravity > 0.0) {
-    using Scene = Externals<Gravity, FlatBase<Pot>>;
-    ForceField<Pot, Scene> ff(pot, radii, box, skin, Scene(Gravity{gravity}, base));
-    return run_md(ff, x, v, params, dt_limit, pot.k, hooks);
-  }
-  using Scene = Externals<FlatBase<Pot>>;
-  ForceField<Pot, Scene> ff(pot, radii, box, skin, Scene(base));
-  return run_md(ff, x, v, params, dt_limit, pot.k, hooks);
-}
-
-void check_scene(const Box& b, double gravity, const py::object& base) {
-  if (!(std::isfinite(gravity) && gravity >= 0.0))
-    throw InvalidArgument("gravity must be finite and >= 0");
-  if (gravity > 0.0 && base.is_none())
-    throw InvalidArgument("gravity > 0 needs a base (base_z): without one the packing falls");
-  if ((gravity > 0.0 || !base.is_none()) && b.periodic[2])
-    throw InvalidArgument("gravity and base need z open: periodic must be (True, True, False)");
-}
 
 py::dict md_run(const DoubleArray& positions, const DoubleArray& velocities,
                 const DoubleArray& radii, const DoubleArray& box, std::array<bool, 3> periodic,
@@ -57,10 +27,7 @@ py::dict md_run(const DoubleArray& positions, const DoubleArray& velocities,
   const Box b = make_box(box, periodic);
   const PotentialKind kind = potential_kind(potential);
   check_stiffness(k);
-  check_scene(b, gravity, base_z);
-  const bool has_base = !base_z.is_none();
-  const double z0 = has_base ? base_z.cast<double>() : 0.0;
-  if (has_base && !std::isfinite(z0)) throw InvalidArgument("base_z must be finite");
+  const Scene scene = make_scene(b, gravity, base_z);
   if (!(std::isfinite(skin) && skin >= 0.0)) throw InvalidArgument("skin must be >= 0");
   const double dt_limit = stability_limit(contact_stiffness(kind, k));
   params.validate(dt_limit);
@@ -76,7 +43,8 @@ py::dict md_run(const DoubleArray& positions, const DoubleArray& velocities,
   {
     py::gil_scoped_release release;
     res = with_potential(kind, k, [&](const auto& pot) {
-      return run_scene(pot, rad, b, skin, gravity, has_base, z0, x, v, params, dt_limit, hooks);
+      return with_scene(pot, rad, b, skin, scene,
+                        [&](auto& ff) { return run_md(ff, x, v, params, dt_limit, pot.k, hooks); });
     });
   }
   py::dict out;
@@ -102,8 +70,8 @@ py::dict scene_evaluate(const DoubleArray& positions, const DoubleArray& radii,
   const Box b = make_box(box, periodic);
   const PotentialKind kind = potential_kind(potential);
   check_stiffness(k);
-  check_scene(b, gravity, base_z);
-  const double z0 = base_z.is_none() ? 0.0 : base_z.cast<double>();
+  const Scene scene = make_scene(b, gravity, base_z);
+  const double z0 = scene.base_z;
   const int n = static_cast<int>(x.rows());
   DoubleArray forces({static_cast<py::ssize_t>(n), py::ssize_t{3}});
   double energy = 0.0, base_force = 0.0;

@@ -13,6 +13,7 @@
 #include "forcehet/neighbors.hpp"
 #include "forcehet/newton.hpp"
 #include "progress.hpp"
+#include "scene.hpp"
 
 namespace forcehet::bind {
 
@@ -110,7 +111,8 @@ py::dict minimize(const DoubleArray& positions, const DoubleArray& radii, const 
                   std::array<bool, 3> periodic, const std::string& method,
                   const std::string& potential, double k, const StopCriteria& stop, double skin,
                   const FireParams& fire, const CgParams& cg, const py::object& progress,
-                  const LbfgsParams& lbfgs, const NewtonParams& newton) {
+                  const LbfgsParams& lbfgs, const NewtonParams& newton, double gravity,
+                  const py::object& base_z) {
   const auto x0 = positions_view(positions, "positions");
   const auto r = vector_view(radii, x0.rows(), "radii", true);
   const Box b = make_box(box, periodic);
@@ -118,6 +120,10 @@ py::dict minimize(const DoubleArray& positions, const DoubleArray& radii, const 
   check_stiffness(k);
   if (method != "fire" && method != "cg" && method != "lbfgs" && method != "newton")
     throw InvalidArgument("method must be 'fire', 'cg', 'lbfgs' or 'newton', got '" + method + "'");
+  const Scene scene = make_scene(b, gravity, base_z);
+  // Newton's Hessian holds the pair terms only (the base's curvature is not in it).
+  if (method == "newton" && scene.external())
+    throw InvalidArgument("method 'newton' takes no gravity or base: use 'fire', 'cg' or 'lbfgs'");
   stop.validate();
   fire.validate();
   cg.validate();
@@ -134,12 +140,15 @@ py::dict minimize(const DoubleArray& positions, const DoubleArray& radii, const 
   {
     py::gil_scoped_release release;
     res = with_potential(kind, k, [&](const auto& pot) {
-      ForceField ff(pot, Eigen::VectorXd(r), b, skin);
-      if (method == "lbfgs") return minimize_lbfgs(ff, x, stop, lbfgs, hooks);
-      if (method == "newton")
+      if (method == "newton") {  // no external terms (refused above)
+        ForceField ff(pot, Eigen::VectorXd(r), b, skin);
         return minimize_newton(ff, x, stop, fire, lbfgs, newton, hooks, &stats);
-      return method == "fire" ? minimize_fire(ff, x, stop, fire, hooks)
-                              : minimize_cg(ff, x, stop, cg, hooks);
+      }
+      return with_scene(pot, Eigen::VectorXd(r), b, skin, scene, [&](auto& ff) {
+        if (method == "lbfgs") return minimize_lbfgs(ff, x, stop, lbfgs, hooks);
+        return method == "fire" ? minimize_fire(ff, x, stop, fire, hooks)
+                                : minimize_cg(ff, x, stop, cg, hooks);
+      });
     });
   }
   py::dict result = result_dict(res, out);
@@ -263,8 +272,10 @@ void bind_engine(py::module_& m) {
         py::arg("box").noconvert(), py::arg("periodic"), py::arg("method"), py::arg("potential"),
         py::arg("k"), py::arg("stop"), py::arg("skin"), py::arg("fire"), py::arg("cg"),
         py::arg("progress") = py::none(), py::arg_v("lbfgs", LbfgsParams(), "LbfgsParams()"),
-        py::arg_v("newton", NewtonParams(), "NewtonParams()"),
-        "Minimise the energy in one call (GIL released). Returns a dict with new positions.");
+        py::arg_v("newton", NewtonParams(), "NewtonParams()"), py::arg("gravity") = 0.0,
+        py::arg("base_z") = py::none(),
+        "Minimise the energy in one call (GIL released), with gravity g (k d0 / m) along -z\n"
+        "and a flat base at base_z when given (z open). Returns a dict with new positions.");
 }
 
 }  // namespace forcehet::bind

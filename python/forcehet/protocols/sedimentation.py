@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from forcehet import _core
-from forcehet._validate import as_seed, integer, real_number
+from forcehet._validate import as_seed, choice, integer, real_number
 from forcehet.analysis.profiles import normal_stress_profile, phi_profile, volume_between
 from forcehet.protocols.crystal import _fraction
 from forcehet.protocols.registry import protocol
@@ -50,6 +50,13 @@ DEFAULT_GRAVITY = 1e-4
 SEDIMENT_DAMPING = 0.05
 #: Static test of a sedimented packing: max |F_i| <= ftol <F> (mean contact force).
 SEDIMENT_FTOL = 1e-8
+#: Minimisers that can finish a sedimentation under gravity (finish=...): the damped MD
+#: then runs only until the pile has formed, max |F_i| <= settle_ftol <F>.
+FINISHERS = ("fire", "cg", "lbfgs")
+#: Default settle_ftol of a finished sedimentation: the forces a tenth of a percent of the
+#: mean contact force, when the particles have stopped rearranging and what is left is the
+#: slow static convergence that a minimiser does in far fewer steps than damped MD.
+SETTLE_FTOL = 1e-3
 #: (bottom, top) margins in d0 excluded from the depth average: above the base and below
 #: the surface, where layering and the free top change phi.
 DEFAULT_WINDOW = (5.0, 5.0)
@@ -102,19 +109,31 @@ def _relax(
     window,
     bin_width,
     progress,
+    finish,
+    settle_ftol,
 ) -> ProtocolResult:
     top = float(np.max(initial.positions[:, 2] + initial.radii))
     if top - window[1] <= window[0]:
         raise ValueError(f"window={window}: the pile (height {top:.2f} d0) is too thin for it")
-    relaxed = quench(
+    settled = quench(
         initial,
         model=model,
-        ftol=ftol,
+        ftol=ftol if finish is None else settle_ftol,
         max_steps=max_steps,
         progress=progress,
         damping=damping,
         dt=dt,
     )
+    relaxed = settled
+    if finish is not None:
+        relaxed = minimize(
+            settled.packing,
+            method=finish,
+            ftol=ftol,
+            max_steps=max_steps,
+            model=model,
+            progress=progress,
+        )
     final = relaxed.packing
     if np.min(final.positions[:, 2]) < model.base_z:
         raise ValueError(
@@ -161,8 +180,18 @@ def _relax(
             "contacts": c,
             "base_contacts": int(load["base_contacts"]),
             "base_force": float(load["base_force"]),
+            "md_steps": int(settled.steps),
+            "finish_steps": int(relaxed.steps) if finish is not None else 0,
         },
     )
+
+
+def _finish(finish, settle_ftol, ftol) -> tuple:
+    if finish is None:
+        return None, None
+    finish = choice(finish, "finish", FINISHERS)
+    settle_ftol = real_number(settle_ftol, "settle_ftol", low=ftol, high=1.0, high_open=True)
+    return finish, settle_ftol
 
 
 def _common(gravity, damping, ftol, max_steps, window, bin_width, seed, model):
@@ -210,6 +239,8 @@ def sediment(
     bin_width: float = 0.5,
     model: Model | None = None,
     progress=None,
+    finish: str | None = None,
+    settle_ftol: float = SETTLE_FTOL,
 ) -> ProtocolResult:
     """Protocol (iii): fcc at phi_fcc on a flat base, a fraction removed, relaxed under gravity.
 
@@ -222,6 +253,11 @@ def sediment(
             stay below MAX_OVERLAP.
         seed: seed of the removal.
         damping, dt, ftol, max_steps: the damped-MD relaxation (forcehet.relax.quench).
+        finish: None (damped MD until static, the study's protocol) or one of FINISHERS:
+            damped MD only until max |F_i| <= settle_ftol <F> (the pile has formed), then
+            that minimiser under gravity to ftol (docs/performance.md, "Sedimentation
+            finished by a minimiser", measures the saving and the packings).
+        settle_ftol: in [ftol, 1), the switch of a finished sedimentation.
         window: (bottom, top) margins (d0) excluded from the depth-averaged phi.
         bin_width: slab width of the phi(z) profile (d0).
         model: the pair Model (None: harmonic, k = 1); the protocol adds gravity and the base.
@@ -230,13 +266,15 @@ def sediment(
         ProtocolResult with details base_z, surface_z (top of the pile), window (z_lo, z_hi)
         and phi_bulk (packing fraction in it), profile_z and profile_phi (slab centres and phi,
         exact sphere-slab volumes), contacts (particle-particle, forcehet.Contacts),
-        base_contacts and base_force (= the total weight N m g when static).
+        base_contacts and base_force (= the total weight N m g when static), md_steps and
+        finish_steps (the minimiser's, 0 without finish).
     """
     nx, ny, nz = cell_counts(cells)
     fraction, label = _fraction(0.0 if fraction is None and label is None else fraction, label)
     gravity, damping, ftol, max_steps, window, bin_width, seed, scene = _common(
         gravity, damping, ftol, max_steps, window, bin_width, seed, model
     )
+    finish, settle_ftol = _finish(finish, settle_ftol, ftol)
     _check_load(gravity, 2 * nz)
     crystal = fcc((nx, ny, nz), phi=PHI_FCC)
     keep = np.ones(crystal.n, dtype=bool)
@@ -258,6 +296,7 @@ def sediment(
         max_steps=max_steps,
         window=window,
         bin_width=bin_width,
+        **({} if finish is None else {"finish": finish, "settle_ftol": settle_ftol}),
     )
     return _relax(
         initial,
@@ -271,6 +310,8 @@ def sediment(
         window=window,
         bin_width=bin_width,
         progress=progress,
+        finish=finish,
+        settle_ftol=settle_ftol,
     )
 
 
@@ -291,6 +332,8 @@ def sediment_amorphous(
     bin_width: float = 0.5,
     model: Model | None = None,
     progress=None,
+    finish: str | None = None,
+    settle_ftol: float = SETTLE_FTOL,
 ) -> ProtocolResult:
     """GA: random positions in a dilute column deposited under gravity on the base.
 
@@ -312,6 +355,7 @@ def sediment_amorphous(
     gravity, damping, ftol, max_steps, window, bin_width, seed, scene = _common(
         gravity, damping, ftol, max_steps, window, bin_width, seed, model
     )
+    finish, settle_ftol = _finish(finish, settle_ftol, ftol)
     # Settled near random close packing, the column is about n / (0.64 width^2) d0 high.
     _check_load(gravity, n * np.pi / 6.0 / (0.64 * width * width))
     height = n * np.pi / 6.0 / (phi_initial * width * width)
@@ -336,6 +380,7 @@ def sediment_amorphous(
         max_steps=max_steps,
         window=window,
         bin_width=bin_width,
+        **({} if finish is None else {"finish": finish, "settle_ftol": settle_ftol}),
     )
     return _relax(
         initial,
@@ -349,4 +394,6 @@ def sediment_amorphous(
         window=window,
         bin_width=bin_width,
         progress=progress,
+        finish=finish,
+        settle_ftol=settle_ftol,
     )

@@ -55,8 +55,10 @@ def minimize(
             see forcehet.relax.quench).
         ftol: relative force tolerance in (0, 1): stop at max_i |F_i| <= ftol <F>.
         max_steps: iteration limit in [1, 2^62]; reaching it warns ConvergenceWarning.
-        model: the Model (potential, k, skin); None: the study's harmonic spheres. Gravity
-            and a base are MD terms: only method "md" accepts them.
+        model: the Model (potential, k, skin, and gravity and a base for a packing with z
+            open); None: the study's harmonic spheres. Every method but "newton" (whose
+            Hessian holds the pair terms only) takes gravity and a base; the energy is then
+            the scene's, pair terms + m g z + the base's, and the forces are net forces.
         force_tol: absolute force tolerance (the forces' units); when > 0 it replaces the
             relative test.
         fire, cg, lbfgs, newton: parameter overrides (dict or _core.FireParams /
@@ -92,7 +94,9 @@ def minimize(
         )
     if md_options:
         raise ValueError(f"unknown options for method {method!r}: {sorted(md_options)}")
-    model.require_pair_only(f"minimize(method={method!r})")
+    if method == "newton":  # its Hessian holds the pair terms only
+        model.require_pair_only("minimize(method='newton')")
+    model.check_packing(p.periodic)
     stop = stop_criteria(ftol, force_tol, max_steps, progress_every)
     fp = core_params(_core.FireParams, fire, "fire")
     cp = core_params(_core.CgParams, cg, "cg")
@@ -114,8 +118,12 @@ def minimize(
         progress_callback(progress, method),
         lp,
         np_,
+        model.gravity * model.k,
+        model.base_z,
     )
     extra = {"python_wall_time": time.perf_counter() - t0}
+    if model.has_external:
+        extra.update(gravity=model.gravity, base_z=model.base_z)
     extra.update(raw.get("newton", {}))
     return make_result(
         p,
