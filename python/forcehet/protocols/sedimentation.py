@@ -3,7 +3,9 @@ a free top (Packing periodic=(True, True, False); the box z length is only a ref
 
 Two starts: the fcc crystal at phi_fcc with a fraction of particles removed at random
 (``sediment``), and random positions deposited from a dilute column (``sediment_amorphous``,
-the study's GA). Both relax by damped MD under gravity until static (forcehet.dynamics).
+the study's GA). Both relax by damped MD under gravity until static (forcehet.relax.quench),
+or, with finish="fire" (or "cg", "lbfgs"), by damped MD until the pile has formed and that
+minimiser under gravity after it.
 
 Gravity is the dimensionless m g d0 / k. Its default 1e-4 keeps overlaps small: in a column
 of L fcc layers along [001] the deepest contacts carry F = L m g / (2 sqrt 2), an overlap
