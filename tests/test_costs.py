@@ -28,6 +28,21 @@ def test_job_classes_and_sizes():
         "ii-md-strong"
     )
     assert job_class(Job("k", "amorphous", {"n": 10, "phi": 0.64})) == "A2"
+    # the lowest modes are priced apart: they can cost more than the packing
+    assert job_class(Job("k", "vacancies", {"cells": 4, "label": "C2", "modes_k": 96})) == (
+        "i-min-weak+modes"
+    )
+    assert job_class(Job("k", "fcc", {"cells": 4, "modes_k": 0})) == "fcc"
+    model = CostModel({"i-min-weak": [(100, 0.1), (1000, 1.0)]})
+    with_modes = Job("k", "vacancies", {"cells": 4, "label": "C2", "modes_k": 96})
+    assert model.law("i-min-weak+modes")[2] == "i-min-weak"  # unmeasured: the base class
+    assert model.predict(with_modes) == pytest.approx(0.256)
+    # removal in steps, borrowed from the single-step law: one minimisation per step
+    steps = Job("k", "vacancies", {"cells": 4, "label": "C2", "steps": 4, "modes_k": 96})
+    assert model.predict(steps) == pytest.approx(4 * 0.256)
+    measured = CostModel({"i-min-weak-steps4": [(256, 2.0)]})
+    assert measured.predict(steps) == pytest.approx(2.0)  # its own class: no factor
+    assert CostModel({"i-md-weak": [(256, 1.0)]}).law("i-md-strong+modes")[2] == "i-md-weak"
     assert job_size(Job("k", "sediment", {"cells": (2, 3, 4)})) == 96
     assert job_size(Job("k", "amorphous", {"n": 77, "phi": 0.742})) == 77
 

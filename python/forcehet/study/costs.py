@@ -3,14 +3,16 @@ configurations measured at smaller sizes, so that a reproduction says what it wi
 anything runs (``forcehet reproduce --estimate``) and its progress bar counts predicted
 seconds rather than configurations.
 
-Each job falls into a class (the protocol, the regime of disorder, the relaxation path).
+Each job falls into a class (the protocol, the regime of disorder, the relaxation path, the
+removal steps, and whether it computes lowest modes).
 Within a class the cost is modelled as a power law in the particle number, t = a N^alpha,
 fitted in log-log to the measured (N, CPU s) points of that class (the calibration:
 ``costs.json`` beside this module, made by ``benchmarks/benchmark_costs.py`` from stores of
 the smaller scales, each record of which keeps its CPU time). A class measured at one size
-only scales linearly in N; a class never measured borrows the nearest class's law and the
-estimate says so. Predictions beyond the measured sizes are extrapolations: the estimate
-reports the largest N each class was measured at.
+only scales linearly in N; a class never measured borrows the nearest class's law (the class
+without its modes, then without its steps, then FALLBACK) and the estimate says so.
+Predictions beyond the measured sizes are extrapolations: the estimate reports the largest N
+each class was measured at.
 """
 
 from __future__ import annotations
@@ -39,18 +41,21 @@ def job_size(job: Job) -> int:
 
 
 def job_class(job: Job) -> str:
-    """The cost class of a job: protocol, regime and relaxation path."""
+    """The cost class of a job: protocol, regime and relaxation path, and "+modes" when it
+    also computes lowest modes (which can cost more than the packing: the scales ask for 96
+    modes at N = 2,048 and 256 at N = 16,384, so the class's law in N includes that growth)."""
     p = job.params
+    modes = "+modes" if int(p.get("modes_k", 0) or 0) > 0 else ""
     if job.kind in ("vacancies", "bidisperse"):
         proto = "i" if job.kind == "vacancies" else "ii"
         regime = "weak" if p.get("label") in WEAK_LABELS else "strong"
         path = p.get("method", "default")
         path = "md" if path == "md" else "min"
         steps = int(p.get("steps", 1))
-        return f"{proto}-{path}-{regime}" + (f"-steps{steps}" if steps > 1 else "")
+        return f"{proto}-{path}-{regime}" + (f"-steps{steps}" if steps > 1 else "") + modes
     if job.kind == "amorphous":
-        return "A1" if float(p.get("phi", 0.0)) >= 0.70 else "A2"
-    return job.kind
+        return ("A1" if float(p.get("phi", 0.0)) >= 0.70 else "A2") + modes
+    return job.kind + modes
 
 
 def load_calibration(path=CALIBRATION) -> dict:
@@ -88,12 +93,17 @@ class CostModel:
 
     def law(self, cls: str) -> tuple:
         """(a, alpha, source class) for a class (a fallback's when the class is unmeasured)."""
-        seen = cls
-        while seen not in self.laws and seen in FALLBACK:
-            seen = FALLBACK[seen]
-        if seen not in self.laws:
-            base = cls.split("-steps")[0]
-            seen = base if base in self.laws else None
+        # Unmeasured: the class without its modes, then without its removal steps, then
+        # the FALLBACK chain, the first one measured.
+        candidates = [cls, cls.replace("+modes", "")]
+        candidates.append(candidates[-1].split("-steps")[0])
+        seen = None
+        for c in candidates:
+            while c not in self.laws and c in FALLBACK:
+                c = FALLBACK[c]
+            if c in self.laws:
+                seen = c
+                break
         if seen is None:
             return 1e-4, 1.0, None  # no data at all: 0.1 ms per particle, marked unmeasured
         a, alpha = self.laws[seen]
@@ -102,8 +112,10 @@ class CostModel:
     def predict(self, job: Job) -> float:
         """CPU seconds of one job."""
         cls = job_class(job)
-        a, alpha, _ = self.law(cls)
-        factor = int(job.params.get("steps", 1)) if "-steps" in cls and cls not in self.laws else 1
+        a, alpha, source = self.law(cls)
+        # a law borrowed from a single-step class: one minimisation per removal step
+        borrowed = source is not None and "-steps" not in source
+        factor = int(job.params.get("steps", 1)) if "-steps" in cls and borrowed else 1
         return float(a * job_size(job) ** alpha * factor)
 
     def estimate(self, jobs, workers: int = 1) -> dict:
