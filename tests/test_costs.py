@@ -43,6 +43,11 @@ def test_job_classes_and_sizes():
     measured = CostModel({"i-min-weak-steps4": [(256, 2.0)]})
     assert measured.predict(steps) == pytest.approx(2.0)  # its own class: no factor
     assert CostModel({"i-md-weak": [(256, 1.0)]}).law("i-md-strong+modes")[2] == "i-md-weak"
+    both = CostModel({"i-md-weak": [(256, 1.0)], "i-md-weak+modes": [(256, 5.0)]})
+    assert both.law("i-md-strong+modes")[2] == "i-md-weak+modes"  # keeps the modes' cost
+    finished = Job("k", "sediment", {"cells": (2, 2, 4), "finish": "fire"})
+    assert job_class(finished) == "sediment-finish-fire"
+    assert CostModel({"sediment": [(64, 1.0)]}).law("sediment-finish-fire")[2] == "sediment"
     assert job_size(Job("k", "sediment", {"cells": (2, 3, 4)})) == 96
     assert job_size(Job("k", "amorphous", {"n": 77, "phi": 0.742})) == 77
 

@@ -136,6 +136,8 @@ def test_newton_and_periodic_z_refuse_gravity():
     open_z = fh.Packing(p.positions, p.radii, p.box, (True, True, False))
     with pytest.raises(ValueError, match="newton"):
         fh.minimize(open_z, method="newton", model=fh.Model(gravity=G, base_z=0.0))
+    with pytest.raises(ValueError, match="newton"):  # a base alone is an external term too
+        fh.minimize(open_z, method="newton", model=fh.Model(base_z=0.0))
     with pytest.raises(ValueError, match="z open"):
         fh.minimize(p, method="fire", model=fh.Model(gravity=G, base_z=0.0))
 
@@ -153,3 +155,7 @@ def test_a_sedimentation_finished_by_a_minimiser():
         sediment((3, 3, 6), label="C6", gravity=G, seed=1, window=(1.0, 1.0), finish="md")
     with pytest.raises(ValueError, match="settle_ftol"):
         sediment((3, 3, 6), gravity=G, seed=1, window=(1.0, 1.0), finish="fire", settle_ftol=2)
+    with pytest.raises(ValueError, match="settle_ftol"):  # below ftol: nothing left to finish
+        sediment((3, 3, 6), gravity=G, seed=1, finish="fire", ftol=1e-8, settle_ftol=1e-9)
+    with pytest.raises(ValueError, match="settle_ftol"):  # checked without finish too
+        sediment((3, 3, 6), gravity=G, seed=1, settle_ftol="x")

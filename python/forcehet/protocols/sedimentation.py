@@ -55,10 +55,11 @@ SEDIMENT_FTOL = 1e-8
 #: Minimisers that can finish a sedimentation under gravity (finish=...): the damped MD
 #: then runs only until the pile has formed, max |F_i| <= settle_ftol <F>.
 FINISHERS = ("fire", "cg", "lbfgs")
-#: Default settle_ftol of a finished sedimentation: the forces a tenth of a percent of the
-#: mean contact force, when the particles have stopped rearranging and what is left is the
-#: slow static convergence that a minimiser does in far fewer steps than damped MD.
-SETTLE_FTOL = 1e-3
+#: Default settle_ftol of a finished sedimentation: the damped MD stops at max |F_i| <= 0.1
+#: <F>, while the pile still rearranges, and the minimiser does the rest; a much smaller value
+#: leaves the minimiser only the static tail, which is not where the time goes (measured in
+#: docs/performance.md, "Sedimentation finished by a minimiser").
+SETTLE_FTOL = 0.1
 #: (bottom, top) margins in d0 excluded from the depth average: above the base and below
 #: the surface, where layering and the free top change phi.
 DEFAULT_WINDOW = (5.0, 5.0)
@@ -189,11 +190,10 @@ def _relax(
 
 
 def _finish(finish, settle_ftol, ftol) -> tuple:
+    settle_ftol = real_number(settle_ftol, "settle_ftol", low=ftol, high=1.0, high_open=True)
     if finish is None:
         return None, None
-    finish = choice(finish, "finish", FINISHERS)
-    settle_ftol = real_number(settle_ftol, "settle_ftol", low=ftol, high=1.0, high_open=True)
-    return finish, settle_ftol
+    return choice(finish, "finish", FINISHERS), settle_ftol
 
 
 def _common(gravity, damping, ftol, max_steps, window, bin_width, seed, model):
@@ -256,9 +256,11 @@ def sediment(
         seed: seed of the removal.
         damping, dt, ftol, max_steps: the damped-MD relaxation (forcehet.relax.quench).
         finish: None (damped MD until static, the study's protocol) or one of FINISHERS:
-            damped MD only until max |F_i| <= settle_ftol <F> (the pile has formed), then
-            that minimiser under gravity to ftol (docs/performance.md, "Sedimentation
-            finished by a minimiser", measures the saving and the packings).
+            damped MD only until max |F_i| <= settle_ftol <F>, then that minimiser under
+            gravity to ftol (docs/performance.md, "Sedimentation finished by a minimiser",
+            measures the saving and the packings at settle_ftol = 0.1). max_steps bounds
+            each of the two stages; an MD stage that reaches it warns and the minimiser
+            goes on from where it stopped.
         settle_ftol: in [ftol, 1), the switch of a finished sedimentation.
         window: (bottom, top) margins (d0) excluded from the depth-averaged phi.
         bin_width: slab width of the phi(z) profile (d0).
@@ -347,7 +349,8 @@ def sediment_amorphous(
         width: lateral box side L_x = L_y (d0).
         phi_initial: packing fraction of the initial column in (0, 0.5]; its overlaps are
             removed by FIRE (no gravity) before the deposition.
-        the rest: as in ``sediment`` (seed draws the initial positions).
+        the rest: as in ``sediment`` (seed draws the initial positions; finish and
+            settle_ftol end the deposition with a minimiser the same way).
     """
     nx, ny, nz = cell_counts((20, 20, 20) if cells is None else cells)
     n = integer(4 * nx * ny * nz if n is None else n, "n", low=1, high=MAX_PARTICLES)

@@ -28,7 +28,13 @@ from forcehet.study.plan import Job
 
 CALIBRATION = Path(__file__).with_name("costs.json")
 #: The class whose law stands in for a class without measurements.
-FALLBACK = {"i-md-strong": "i-md-weak", "ii-md-strong": "ii-md-weak", "ii-md-weak": "i-md-weak"}
+FALLBACK = {
+    "i-md-strong": "i-md-weak",
+    "ii-md-strong": "ii-md-weak",
+    "ii-md-weak": "i-md-weak",
+    "sediment-finish-fire": "sediment",
+    "sediment_amorphous-finish-fire": "sediment_amorphous",
+}
 
 
 def job_size(job: Job) -> int:
@@ -55,6 +61,8 @@ def job_class(job: Job) -> str:
         return f"{proto}-{path}-{regime}" + (f"-steps{steps}" if steps > 1 else "") + modes
     if job.kind == "amorphous":
         return ("A1" if float(p.get("phi", 0.0)) >= 0.70 else "A2") + modes
+    if p.get("finish"):  # a sedimentation finished by a minimiser
+        return f"{job.kind}-finish-{p['finish']}" + modes
     return job.kind + modes
 
 
@@ -95,8 +103,12 @@ class CostModel:
         """(a, alpha, source class) for a class (a fallback's when the class is unmeasured)."""
         # Unmeasured: the class without its modes, then without its removal steps, then
         # the FALLBACK chain, the first one measured.
-        candidates = [cls, cls.replace("+modes", "")]
-        candidates.append(candidates[-1].split("-steps")[0])
+        modes = "+modes" if cls.endswith("+modes") else ""
+        base = cls.removesuffix("+modes")
+        candidates = [cls]
+        if modes and base in FALLBACK:  # the fallback's law with modes before without
+            candidates.append(FALLBACK[base] + modes)
+        candidates += [base, base.split("-steps")[0]]
         seen = None
         for c in candidates:
             while c not in self.laws and c in FALLBACK:
