@@ -30,6 +30,7 @@ import h5py
 import numpy as np
 
 from forcehet._core import __version__
+from forcehet.interop._reading import naming_the_file
 from forcehet.interop.mdanalysis import _types_by_radius
 from forcehet.system.contact_network import contact_arrays
 from forcehet.system.packing import Packing
@@ -179,15 +180,11 @@ def read_h5md(path, radii=None, periodic=None, *, frame: int = 0):
         is not a diagonal cuboid, no radii.
     """
     path = os.fspath(path)
-    try:
-        return _read_h5md(path, radii, periodic, frame=frame)
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"{path}: not a text file ({exc.reason} at byte {exc.start})") from None
-    except (OSError, KeyError, RuntimeError, TypeError) as exc:
-        # h5py's errors for a damaged file (bad signature, truncated, corrupt metadata)
-        raise ValueError(f"{path}: damaged or unreadable HDF5 file ({exc})") from None
-    except ValueError as exc:
-        # a Packing built from damaged values names its part; say which file it came from
-        if path in str(exc):
-            raise
-        raise ValueError(f"{path}: {exc}") from None
+    # h5py's errors for a damaged file (bad signature, truncated, corrupt metadata) are
+    # OSError, KeyError, RuntimeError or TypeError
+    return naming_the_file(
+        path,
+        lambda: _read_h5md(path, radii, periodic, frame=frame),
+        unreadable=(OSError, KeyError, RuntimeError, TypeError),
+        what="HDF5 file",
+    )

@@ -38,6 +38,7 @@ import os
 
 import numpy as np
 
+from forcehet.interop._reading import naming_the_file
 from forcehet.interop.mdanalysis import _types_by_radius
 from forcehet.system.contact_network import contact_arrays
 from forcehet.system.packing import Packing
@@ -407,12 +408,4 @@ def read_lammps_data(path, periodic=None, *, atom_style=None):
         that does not exist.
     """
     path = os.fspath(path)
-    try:
-        return _read_lammps_data(path, periodic, atom_style=atom_style)
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"{path}: not a text file ({exc.reason} at byte {exc.start})") from None
-    except ValueError as exc:
-        # a Packing built from damaged values names its part; say which file it came from
-        if path in str(exc):
-            raise
-        raise ValueError(f"{path}: {exc}") from None
+    return naming_the_file(path, lambda: _read_lammps_data(path, periodic, atom_style=atom_style))

@@ -30,6 +30,7 @@ import shlex
 
 import numpy as np
 
+from forcehet.interop._reading import naming_the_file
 from forcehet.interop.mdanalysis import _types_by_radius
 from forcehet.system.packing import Packing
 
@@ -177,12 +178,4 @@ def read_xyz(path, periodic=None):
         radius column.
     """
     path = os.fspath(path)
-    try:
-        return _read_xyz(path, periodic)
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"{path}: not a text file ({exc.reason} at byte {exc.start})") from None
-    except ValueError as exc:
-        # a Packing built from damaged values names its part; say which file it came from
-        if path in str(exc):
-            raise
-        raise ValueError(f"{path}: {exc}") from None
+    return naming_the_file(path, lambda: _read_xyz(path, periodic))
