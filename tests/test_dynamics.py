@@ -124,6 +124,42 @@ def test_quench_matches_fire_from_c2():
     assert md2.energy == pytest.approx(fire.energy, rel=1e-9)
 
 
+def test_quench_finished_by_cg_lands_on_the_quench_backbone():
+    # protocol (ii) strong: shrunk particles rattle, so only the backbone is determined
+    quenched = fh.protocols.bidisperse(4, label="C11", seed=0, method="md")
+    finished = fh.protocols.bidisperse(
+        4, label="C11", seed=0, method="md", finish="cg", settle_ftol=1e-3
+    )
+    md, fin = quenched.minimization, finished.minimization
+    assert fin.method == "md" and fin.converged and fin.stopped_by == "force"
+    assert fin.max_force <= 1e-10 * fin.mean_contact_force
+    assert (fin.extra["finish"], fin.extra["settle_ftol"]) == ("cg", 1e-3)
+    assert fin.steps == fin.extra["md_steps"] + fin.extra["finish_steps"]
+    assert fin.extra["finish_steps"] > 0 and fin.steps < md.steps
+    a, b = fh.contacts(quenched.packing), fh.contacts(finished.packing)
+    assert np.array_equal(a.rattlers, b.rattlers) and a.n_rattlers > 0
+    d = finished.packing.positions - quenched.packing.positions
+    d -= np.round(d / quenched.packing.box) * quenched.packing.box
+    assert np.abs(d[~a.rattlers]).max() < 1e-7
+    assert fin.energy == pytest.approx(md.energy, rel=1e-12)
+    assert np.count_nonzero(b.backbone) == np.count_nonzero(a.backbone)
+
+
+def test_finished_quench_bad_input_names_the_parameter():
+    p = c2_start(3)
+    with pytest.raises(ValueError, match="finish must be one of"):
+        fh.minimize(p, method="md", finish="newton", settle_ftol=1e-3)
+    with pytest.raises(ValueError, match="finish must be one of"):
+        fh.minimize(p, method="md", settle_ftol=1e-3)
+    with pytest.raises(ValueError, match="settle_ftol must be given"):
+        fh.minimize(p, method="md", finish="cg")
+    for bad in (1e-12, 1.0, float("nan")):
+        with pytest.raises(ValueError, match="settle_ftol"):
+            fh.minimize(p, method="md", finish="cg", settle_ftol=bad)
+    with pytest.raises(ValueError, match="unknown options"):
+        fh.minimize(p, method="cg", finish="cg", settle_ftol=1e-3)
+
+
 def test_quench_not_static_warns():
     p = c2_start(3)
     with pytest.warns(fh.ConvergenceWarning):

@@ -71,7 +71,7 @@ def test_paper_scale_keeps_fig8():
 
 def test_paths_scale_every_protocol_label_path_and_seed():
     js = jobs(PATHS_SCALE)
-    assert len(js) == 2 * 7 * 5 * 10
+    assert len(js) == 2 * 7 * 6 * 10
     assert PATHS_SCALE.labels == tuple(f"C{k}" for k in range(6, 13))
     seen = Counter()
     for j in js:
@@ -80,12 +80,14 @@ def test_paths_scale_every_protocol_label_path_and_seed():
         assert j.kind == {"i": "vacancies", "ii": "bidisperse"}[proto]
         assert 4 * j.params["cells"] ** 3 == 16384
         assert j.params["label"] == label
-        assert (j.params["method"], j.params["steps"]) == PATHS[path]
+        method, steps, options = PATHS[path]
+        assert (j.params["method"], j.params["steps"]) == (method, steps)
+        assert {k: j.params[k] for k in options} == options
         assert j.params["modes_k"] == 0
         seen[(proto, path, label)] += 1
         assert 0 <= j.params["seed"] < 10
     assert set(seen.values()) == {10}
-    assert {k[1] for k in seen} == {"cg", "fire", "lbfgs", "md", "cg-x4"}
+    assert {k[1] for k in seen} == {"cg", "fire", "lbfgs", "md", "cg-x4", "md-cg"}
 
 
 def test_paths_scale_lists_jobs_in_priority_order():

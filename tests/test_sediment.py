@@ -145,7 +145,8 @@ def test_newton_and_periodic_z_refuse_gravity():
 def test_a_sedimentation_finished_by_a_minimiser():
     md = sediment((3, 3, 6), label="C6", gravity=G, seed=1, window=(1.0, 1.0))
     fin = sediment((3, 3, 6), label="C6", gravity=G, seed=1, window=(1.0, 1.0), finish="fire")
-    assert fin.jammed and fin.minimization.method == "fire" and fin.minimization.converged
+    assert fin.jammed and fin.minimization.converged
+    assert (fin.minimization.method, fin.minimization.extra["finish"]) == ("md", "fire")
     assert fin.params["finish"] == "fire" and "finish" not in md.params
     assert fin.details["md_steps"] < md.details["md_steps"] and fin.details["finish_steps"] > 0
     assert md.details["finish_steps"] == 0

@@ -24,7 +24,7 @@ from forcehet.protocols.crystal import _fraction
 from forcehet.protocols.registry import protocol
 from forcehet.protocols.result import ProtocolResult, is_jammed
 from forcehet.protocols.selection import select_fraction
-from forcehet.relax import minimize, quench
+from forcehet.relax import FINISHERS, minimize
 from forcehet.relax.result import model_params
 from forcehet.system.contact_network import contacts
 from forcehet.system.lattice import MAX_PARTICLES, PHI_FCC, cell_counts, fcc
@@ -52,9 +52,6 @@ DEFAULT_GRAVITY = 1e-4
 SEDIMENT_DAMPING = 0.05
 #: Static test of a sedimented packing: max |F_i| <= ftol <F> (mean contact force).
 SEDIMENT_FTOL = 1e-8
-#: Minimisers that can finish a sedimentation under gravity (finish=...): the damped MD
-#: then runs only until the pile has formed, max |F_i| <= settle_ftol <F>.
-FINISHERS = ("fire", "cg", "lbfgs")
 #: Default settle_ftol of a finished sedimentation: the damped MD stops at max |F_i| <= 0.1
 #: <F>, while the pile still rearranges, and the minimiser does the rest; a much smaller value
 #: leaves the minimiser only the static tail, which is not where the time goes (measured in
@@ -118,25 +115,17 @@ def _relax(
     top = float(np.max(initial.positions[:, 2] + initial.radii))
     if top - window[1] <= window[0]:
         raise ValueError(f"window={window}: the pile (height {top:.2f} d0) is too thin for it")
-    settled = quench(
+    relaxed = minimize(
         initial,
+        method="md",
         model=model,
-        ftol=ftol if finish is None else settle_ftol,
+        ftol=ftol,
         max_steps=max_steps,
         progress=progress,
         damping=damping,
         dt=dt,
+        **({} if finish is None else {"finish": finish, "settle_ftol": settle_ftol}),
     )
-    relaxed = settled
-    if finish is not None:
-        relaxed = minimize(
-            settled.packing,
-            method=finish,
-            ftol=ftol,
-            max_steps=max_steps,
-            model=model,
-            progress=progress,
-        )
     final = relaxed.packing
     if np.min(final.positions[:, 2]) < model.base_z:
         raise ValueError(
@@ -183,8 +172,8 @@ def _relax(
             "contacts": c,
             "base_contacts": int(load["base_contacts"]),
             "base_force": float(load["base_force"]),
-            "md_steps": int(settled.steps),
-            "finish_steps": int(relaxed.steps) if finish is not None else 0,
+            "md_steps": int(relaxed.extra.get("md_steps", relaxed.steps)),
+            "finish_steps": int(relaxed.extra.get("finish_steps", 0)),
         },
     )
 

@@ -9,10 +9,11 @@ given. ``DEFAULT_FTOL`` is justified in docs/tradeoffs.md.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 from forcehet import _core
-from forcehet._validate import choice
+from forcehet._validate import choice, real_number
 from forcehet.relax.md import quench
 from forcehet.relax.result import (
     DEFAULT_FTOL,
@@ -26,6 +27,9 @@ from forcehet.system.model import Model, as_model
 from forcehet.system.packing import Packing
 
 METHODS = ("fire", "cg", "lbfgs", "newton", "md")
+#: Minimisers that can finish a quench (minimize(method="md", finish=...)): the damped MD
+#: then runs only until max |F_i| <= settle_ftol <F>, and the minimiser takes it to ftol.
+FINISHERS = ("fire", "cg", "lbfgs")
 
 
 def minimize(
@@ -52,7 +56,14 @@ def minimize(
             (limited-memory BFGS, cpp/include/forcehet/lbfgs.hpp), "newton" (FIRE until
             max |F| <= switch_ftol <F>, then Newton steps on the exact sparse Hessian,
             cpp/include/forcehet/newton.hpp) or "md" (quenched, damped molecular dynamics;
-            see forcehet.relax.quench).
+            see forcehet.relax.quench, whose options md_options are). method="md" also takes
+            finish (one of FINISHERS) and settle_ftol in [ftol, 1): the MD then stops at
+            max |F_i| <= settle_ftol <F> and that minimiser relaxes the rest of the way to
+            ftol (a damped MD's approach to its minimum is exponential with the slowest
+            mode's rate; docs/performance.md, "Quenches finished by a minimiser", measures
+            where the finished quench lands against the quench alone). The result's steps,
+            evaluations, list builds and wall time are both phases' sums; its extra holds
+            finish, settle_ftol, md_steps and finish_steps.
         ftol: relative force tolerance in (0, 1): stop at max_i |F_i| <= ftol <F>.
         max_steps: iteration limit in [1, 2^62]; reaching it warns ConvergenceWarning.
         model: the Model (potential, k, skin, and gravity and a base for a packing with z
@@ -81,6 +92,21 @@ def minimize(
     """
     method = choice(method, "method", METHODS)
     model = as_model(model)
+    finish = md_options.pop("finish", None) if method == "md" else None
+    settle_ftol = md_options.pop("settle_ftol", None) if method == "md" else None
+    if finish is not None or settle_ftol is not None:
+        return _finished_quench(
+            p,
+            model=model,
+            ftol=ftol,
+            max_steps=max_steps,
+            force_tol=force_tol,
+            progress=progress,
+            progress_every=progress_every,
+            finish=finish,
+            settle_ftol=settle_ftol,
+            **md_options,
+        )
     if method == "md":
         return quench(
             p,
@@ -133,5 +159,68 @@ def minimize(
         ftol=stop.ftol,
         force_tol=stop.force_tol,
         max_steps=stop.max_steps,
+        extra=extra,
+    )
+
+
+def _finished_quench(
+    p: Packing,
+    *,
+    model: Model,
+    ftol: float,
+    max_steps: int,
+    force_tol: float,
+    progress,
+    progress_every: int,
+    finish=None,
+    settle_ftol=None,
+    **md_options,
+) -> MinimizeResult:
+    """Damped MD until max |F_i| <= settle_ftol <F>, then the minimiser `finish` to ftol
+    (or force_tol); max_steps bounds each phase."""
+    if finish is None:
+        raise ValueError(f"finish must be one of {FINISHERS} when settle_ftol is given")
+    finish = choice(finish, "finish", FINISHERS)
+    if settle_ftol is None:
+        raise ValueError("settle_ftol must be given with finish (a value in [ftol, 1))")
+    settle_ftol = real_number(settle_ftol, "settle_ftol", low=ftol, high=1.0, high_open=True)
+    settled = quench(
+        p,
+        model=model,
+        ftol=settle_ftol,
+        max_steps=max_steps,
+        progress=progress,
+        progress_every=progress_every,
+        **md_options,
+    )
+    if not settled.converged:  # interrupted or out of steps: the quench says so itself
+        return settled
+    done = minimize(
+        settled.packing,
+        method=finish,
+        ftol=ftol,
+        max_steps=max_steps,
+        model=model,
+        force_tol=force_tol,
+        progress=progress,
+        progress_every=progress_every,
+    )
+    extra = dict(settled.extra)
+    extra.update(done.extra)
+    extra.update(
+        finish=finish,
+        settle_ftol=settle_ftol,
+        md_steps=settled.steps,
+        finish_steps=done.steps,
+        python_wall_time=settled.extra["python_wall_time"] + done.extra["python_wall_time"],
+    )
+    extra.pop("kinetic", None)  # the MD's, at the switch: not the final state's
+    return dataclasses.replace(
+        done,
+        method="md",
+        steps=settled.steps + done.steps,
+        evaluations=settled.evaluations + done.evaluations,
+        list_builds=settled.list_builds + done.list_builds,
+        wall_time=settled.wall_time + done.wall_time,
         extra=extra,
     )

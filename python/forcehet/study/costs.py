@@ -58,7 +58,8 @@ def job_class(job: Job) -> str:
         path = p.get("method", "default")
         path = "md" if path == "md" else "min"
         steps = int(p.get("steps", 1))
-        return f"{proto}-{path}-{regime}" + (f"-steps{steps}" if steps > 1 else "") + modes
+        finish = f"-finish-{p['finish']}" if p.get("finish") else ""
+        return f"{proto}-{path}-{regime}" + (f"-steps{steps}" if steps > 1 else "") + finish + modes
     if job.kind == "amorphous":
         return ("A1" if float(p.get("phi", 0.0)) >= 0.70 else "A2") + modes
     if p.get("finish"):  # a sedimentation finished by a minimiser
@@ -102,13 +103,13 @@ class CostModel:
     def law(self, cls: str) -> tuple:
         """(a, alpha, source class) for a class (a fallback's when the class is unmeasured)."""
         # Unmeasured: the class without its modes, then without its removal steps, then
-        # the FALLBACK chain, the first one measured.
+        # without its finishing minimiser, then the FALLBACK chain, the first one measured.
         modes = "+modes" if cls.endswith("+modes") else ""
         base = cls.removesuffix("+modes")
         candidates = [cls]
         if modes and base in FALLBACK:  # the fallback's law with modes before without
             candidates.append(FALLBACK[base] + modes)
-        candidates += [base, base.split("-steps")[0]]
+        candidates += [base, base.split("-steps")[0], base.split("-finish")[0]]
         seen = None
         for c in candidates:
             while c not in self.laws and c in FALLBACK:

@@ -81,6 +81,8 @@ class Scale:
     melt_cells: int
     md_variants: bool  # protocols (i), (ii) again with quenched MD
     fig8: bool = True  # the glass and the partially melted crystal of Fig. 8
+    #: the MD variants' quench finished by CG (QUENCH_FINISH) instead of damped MD to ftol
+    md_finish: bool = False
 
     @property
     def n(self) -> int:
@@ -138,6 +140,7 @@ PAPER = Scale(
     glass_n=32000,
     melt_cells=20,
     md_variants=True,
+    md_finish=True,
 )
 
 
@@ -159,15 +162,23 @@ STUDY = Scale(
     fig8=False,
 )
 
-#: Relaxation paths of the bistability study: key segment -> (method, removal steps).
-#: "md" is quenched (damped) molecular dynamics; "cg-x4" removes (or resizes) the particles
-#: in four equal random batches, minimising with CG after each.
+#: The quenched-MD protocol finished by CG: the damped MD runs until max |F_i| <= 1e-3 <F>,
+#: CG relaxes the rest. A damped MD approaches its minimum at the slowest mode's rate, so the
+#: tail below 1e-3 can be most of its steps; docs/performance.md ("Quenches finished by a
+#: minimiser") compares the two relaxations' packings record by record.
+QUENCH_FINISH = {"finish": "cg", "settle_ftol": 1e-3}
+
+#: Relaxation paths of the bistability study: key segment -> (method, removal steps, further
+#: protocol options). "md" is quenched (damped) molecular dynamics, "md-cg" the same finished
+#: by CG (QUENCH_FINISH); "cg-x4" removes (or resizes) the particles in four equal random
+#: batches, minimising with CG after each.
 PATHS = {
-    "cg": ("cg", 1),
-    "fire": ("fire", 1),
-    "lbfgs": ("lbfgs", 1),
-    "md": ("md", 1),
-    "cg-x4": ("cg", 4),
+    "cg": ("cg", 1, {}),
+    "fire": ("fire", 1, {}),
+    "lbfgs": ("lbfgs", 1, {}),
+    "md": ("md", 1, {}),
+    "cg-x4": ("cg", 4, {}),
+    "md-cg": ("md", 1, QUENCH_FINISH),
 }
 #: The protocols of the bistability study: key segment -> job kind.
 PATH_PROTOCOLS = {"i": "vacancies", "ii": "bidisperse"}
@@ -216,7 +227,7 @@ PATHS_SCALE = PathsScale(
     seeds=10,
     labels=("C6", "C7", "C8", "C9", "C10", "C11", "C12"),
     fast_paths=("cg", "fire", "lbfgs"),
-    slow_paths=("md", "cg-x4"),
+    slow_paths=("md", "cg-x4", "md-cg"),
     slow_first_seeds=5,
 )
 
@@ -237,7 +248,7 @@ def path_job(s: PathsScale, proto: str, path: str, label: str, seed: int) -> Job
         raise ValueError(f"proto must be one of {list(PATH_PROTOCOLS)}, got {proto!r}")
     if path not in PATHS:
         raise ValueError(f"path must be one of {list(PATHS)}, got {path!r}")
-    method, steps = PATHS[path]
+    method, steps, options = PATHS[path]
     return Job(
         f"paths/{proto}/{path}/{label}/seed{seed}",
         PATH_PROTOCOLS[proto],
@@ -247,6 +258,7 @@ def path_job(s: PathsScale, proto: str, path: str, label: str, seed: int) -> Job
             "seed": seed,
             "method": method,
             "steps": steps,
+            **options,
             "modes_k": 0,
         },
     )
@@ -357,7 +369,13 @@ def _figure_jobs(s: Scale) -> list:
                         Job(
                             f"{proto}/N{4 * cells**3}/{label}/seed0",
                             kind,
-                            {"cells": cells, "label": label, "seed": 0, "method": "md"},
+                            {
+                                "cells": cells,
+                                "label": label,
+                                "seed": 0,
+                                "method": "md",
+                                **(QUENCH_FINISH if s.md_finish else {}),
+                            },
                         )
                     )
     return out
