@@ -5,9 +5,13 @@ number and the std of f = F / <F> of its bulk), seed by seed, so that the differ
 the two relaxations can be set against the spread over seeds.
 
     PYTHONPATH=python python3 benchmarks/benchmark_sediment_finish.py [--cells 8 8 12]
-        [--labels C9 C12] [--seeds 0 1 2] [--settle 0.1]
+        [--labels C9 C12 GA] [--seeds 0 1 2] [--settle 0.1] [--finish fire]
 
-Writes benchmarks/out/sediment_finish.json (one row per label, seed and relaxation).
+Label GA is the amorphous deposition (sediment_amorphous of the same column). Each finished
+row also says whether it ends in MD's own minimum: the largest displacement of a particle
+that is not a rattler in either packing (laterally periodic, minimum image) and whether the
+rattlers are the same. Writes benchmarks/out/sediment_finish.json (one row per label, seed
+and relaxation).
 """
 
 from __future__ import annotations
@@ -21,22 +25,26 @@ from pathlib import Path
 import numpy as np
 from scipy.stats import ks_2samp
 
-from forcehet.protocols.sedimentation import sediment, window_statistics
+from forcehet.protocols.sedimentation import sediment, sediment_amorphous, window_statistics
+from forcehet.system.contact_network import contacts
 
 OUT = Path(__file__).resolve().parent / "out"
 
 
-def one(cells, label: str, seed: int, settle: float | None) -> tuple:
-    """(row, f) of one sedimentation: by MD alone (settle None) or finished by FIRE."""
-    kw = {} if settle is None else {"finish": "fire", "settle_ftol": settle}
+def one(cells, label: str, seed: int, settle: float | None, finish: str = "fire") -> tuple:
+    """(row, f, packing) of one sedimentation: by MD alone (settle None) or finished."""
+    kw = {} if settle is None else {"finish": finish, "settle_ftol": settle}
     c0 = time.process_time()
-    r = sediment(tuple(cells), label=label, seed=seed, **kw)
+    if label == "GA":
+        r = sediment_amorphous(cells=tuple(cells), seed=seed, **kw)
+    else:
+        r = sediment(tuple(cells), label=label, seed=seed, **kw)
     cpu = time.process_time() - c0
     w = window_statistics(r)
     row = {
         "label": label,
         "seed": seed,
-        "relaxation": "md" if settle is None else f"md to {settle:g} <F>, then fire",
+        "relaxation": "md" if settle is None else f"md to {settle:g} <F>, then {finish}",
         "n": int(r.packing.n),
         "md_steps": r.details["md_steps"],
         "finish_steps": r.details["finish_steps"],
@@ -46,7 +54,19 @@ def one(cells, label: str, seed: int, settle: float | None) -> tuple:
         "z_mean": float(w["z"].mean()),
         "f_std": float(np.std(w["f"])),
     }
-    return row, w["f"]
+    return row, w["f"], r.packing
+
+
+def same_minimum(a, b) -> dict:
+    """How far packing b is from packing a off the rattlers (x, y periodic, z open)."""
+    ca, cb = contacts(a), contacts(b)
+    d = b.positions - a.positions
+    d[:, :2] -= np.round(d[:, :2] / a.box[:2]) * a.box[:2]
+    backbone = ~(ca.rattlers | cb.rattlers)
+    return {
+        "backbone_max_displacement": float(np.abs(d[backbone]).max()),
+        "same_rattlers": bool(np.array_equal(ca.rattlers, cb.rattlers)),
+    }
 
 
 def main() -> None:
@@ -55,18 +75,25 @@ def main() -> None:
     ap.add_argument("--labels", nargs="+", default=["C9", "C12"])
     ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     ap.add_argument("--settle", type=float, default=0.1)
+    ap.add_argument("--finish", default="fire", help="the minimiser after the MD")
     args = ap.parse_args()
     rows = []
     for label in args.labels:
         for seed in args.seeds:
-            md, f_md = one(args.cells, label, seed, None)
-            fin, f_fin = one(args.cells, label, seed, args.settle)
+            md, f_md, p_md = one(args.cells, label, seed, None)
+            fin, f_fin, p_fin = one(args.cells, label, seed, args.settle, args.finish)
             fin["ks_to_md"] = float(ks_2samp(f_md, f_fin).statistic)
+            fin.update(same_minimum(p_md, p_fin))
             for row in (md, fin):
                 rows.append(row)
                 print(json.dumps(row), flush=True)
     OUT.mkdir(exist_ok=True)
-    meta = {"cells": args.cells, "settle": args.settle, "load": os.getloadavg()}
+    meta = {
+        "cells": args.cells,
+        "settle": args.settle,
+        "finish": args.finish,
+        "load": os.getloadavg(),
+    }
     (OUT / "sediment_finish.json").write_text(json.dumps({"meta": meta, "rows": rows}, indent=1))
 
 

@@ -13,6 +13,7 @@ from forcehet.study.plan import (
     PAPER,
     PATHS,
     PATHS_SCALE,
+    QUENCH_FINISH,
     SCALES,
     STUDY,
     jobs,
@@ -67,6 +68,15 @@ def test_study_scale_is_the_papers_jobs_of_figs_1_to_6_9_10():
 def test_paper_scale_keeps_fig8():
     keys = {j.key for j in jobs(PAPER)}
     assert {"fig8/glass/seed0", "fig8/melted/seed0"} <= keys
+
+
+def test_paper_scale_finishes_only_protocol_ii_quenches_by_cg():
+    md = [j for j in jobs(PAPER) if j.params.get("method") == "md"]
+    assert len(md) == 2 * 2 * len(LABELS)
+    for j in md:
+        finished = {k: j.params[k] for k in QUENCH_FINISH if k in j.params}
+        assert finished == (QUENCH_FINISH if j.kind == "bidisperse" else {}), j.key
+    assert {j.key.split("/")[0] for j in md} == {"i-md", "ii-md"}
 
 
 def test_paths_scale_every_protocol_label_path_and_seed():

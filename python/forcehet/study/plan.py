@@ -81,8 +81,9 @@ class Scale:
     melt_cells: int
     md_variants: bool  # protocols (i), (ii) again with quenched MD
     fig8: bool = True  # the glass and the partially melted crystal of Fig. 8
-    #: the MD variants' quench finished by CG (QUENCH_FINISH) instead of damped MD to ftol
-    md_finish: bool = False
+    #: protocols ("i", "ii") whose MD variants' quench is finished by CG (QUENCH_FINISH)
+    #: instead of damped MD to ftol
+    md_finish: tuple = ()
 
     @property
     def n(self) -> int:
@@ -140,7 +141,10 @@ PAPER = Scale(
     glass_n=32000,
     melt_cells=20,
     md_variants=True,
-    md_finish=True,
+    # protocol (ii) only: there the finished quench ends on the quench's own backbone and
+    # is far cheaper; protocol (i) at strong disorder still rearranges below 1e-3 <F>
+    # (docs/performance.md, "Quenches finished by a minimiser")
+    md_finish=("ii",),
 )
 
 
@@ -362,19 +366,20 @@ def _figure_jobs(s: Scale) -> list:
     out.append(Job("fig8/glass/seed0", "glass", {"n": s.glass_n, "seed": 0}))
     out.append(Job("fig8/melted/seed0", "melted_crystal", {"cells": s.melt_cells, "seed": 0}))
     if s.md_variants:
-        for proto, kind in (("i-md", "vacancies"), ("ii-md", "bidisperse")):
+        for proto, kind in (("i", "vacancies"), ("ii", "bidisperse")):
+            finish = QUENCH_FINISH if proto in s.md_finish else {}
             for cells in (s.cells, 40):
                 for label in LABELS:
                     out.append(
                         Job(
-                            f"{proto}/N{4 * cells**3}/{label}/seed0",
+                            f"{proto}-md/N{4 * cells**3}/{label}/seed0",
                             kind,
                             {
                                 "cells": cells,
                                 "label": label,
                                 "seed": 0,
                                 "method": "md",
-                                **(QUENCH_FINISH if s.md_finish else {}),
+                                **finish,
                             },
                         )
                     )
