@@ -92,23 +92,13 @@ def minimize(
     """
     method = choice(method, "method", METHODS)
     model = as_model(model)
-    finish = md_options.pop("finish", None) if method == "md" else None
-    settle_ftol = md_options.pop("settle_ftol", None) if method == "md" else None
-    if finish is not None or settle_ftol is not None:
-        return _finished_quench(
-            p,
-            model=model,
-            ftol=ftol,
-            max_steps=max_steps,
-            force_tol=force_tol,
-            progress=progress,
-            progress_every=progress_every,
-            finish=finish,
-            settle_ftol=settle_ftol,
-            **md_options,
-        )
     if method == "md":
-        return quench(
+        finished = any(md_options.get(k) is not None for k in ("finish", "settle_ftol"))
+        if not finished:  # finish=None and settle_ftol=None spelled out: a plain quench
+            md_options.pop("finish", None)
+            md_options.pop("settle_ftol", None)
+        relax = _finished_quench if finished else quench
+        return relax(
             p,
             model=model,
             ftol=ftol,
