@@ -203,8 +203,9 @@ def _seed_counts(table: dict, proto: str, path: str) -> str:
     return f"({proto}) {path}: {lo}" + (f"-{hi}" if hi > lo else "") + " seeds per label"
 
 
-def document(table: dict, account: dict, planned: int) -> str:
-    """docs/bistability.md from the collected table and the run's account."""
+def document(table: dict, account: dict, planned: int, note: str = "") -> str:
+    """docs/bistability.md from the collected table and the run's account (note: a remark
+    on the run appended to its account, e.g. what a "-dirty" revision held)."""
     recs = [r for rows in table.values() for r in rows]
     cf = np.array([r[4] for r in recs])
     hi, lo = int((cf > 0.9).sum()), int((cf < 0.2).sum())
@@ -231,6 +232,7 @@ def document(table: dict, account: dict, planned: int) -> str:
         "command completes the run (it skips what the store holds) and this page is remade"
     )
     revisions = ", ".join(account["revisions"])
+    remark = " " + note if note else ""
     return f"""# Strong disorder: ordered or amorphous, per relaxation path
 
 At strong disorder a realisation of protocol (i) or (ii) ends either ordered (crystal-like)
@@ -260,7 +262,8 @@ docs/bistability.md --figures docs/figures`.
   then the slow paths for seeds 0..4, then for seeds 5..9. Records written from
   {account["first"]} to {account["last"]} UTC by the code of commit(s) {revisions}, niced, on
   the 2 cores shared with other runs. The tables are `python3 benchmarks/bistability.py table
-  --store DIR/study.h5`, the figure `forcehet figures DIR/study.h5` (or `table --figures DIR`).
+  --store DIR/study.h5`, the figure `forcehet figures DIR/study.h5` (or `table --figures
+  DIR`).{remark}
 - The store holds {state}.
 
 ## Ordered realisations / realisations
@@ -305,6 +308,7 @@ def main():
     ap.add_argument("--store", required=True, type=Path)
     ap.add_argument("--figures", type=Path, default=None, help="folder for the figure")
     ap.add_argument("--out", type=Path, default=None, help="doc: the page to write")
+    ap.add_argument("--note", default="", help="doc: a remark on the run for its account")
     args = ap.parse_args()
     with Store(args.store, mode="r") as store:
         table = collect(store)
@@ -314,7 +318,7 @@ def main():
 
         if args.out is None:
             raise SystemExit("doc needs --out PAGE")
-        args.out.write_text(document(table, account, len(jobs(PATHS_SCALE))))
+        args.out.write_text(document(table, account, len(jobs(PATHS_SCALE)), args.note))
         if args.figures is not None:
             import shutil
             import tempfile

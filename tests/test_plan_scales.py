@@ -128,7 +128,7 @@ def test_path_job_rejects_unknown_protocol_and_path():
 
 def test_paths_jobs_reach_the_ordered_fraction_figure_by_path(tmp_path):
     """A small box through run_job, the store and the figure's table: each path is named by
-    its method and removal steps."""
+    its method, removal steps and finishing minimiser."""
     from forcehet.figures import StudyData, fig_ordered_fraction, ordered_fraction_table
     from forcehet.figures.style import style
     from forcehet.store.results import Store
@@ -136,7 +136,7 @@ def test_paths_jobs_reach_the_ordered_fraction_figure_by_path(tmp_path):
 
     small = dataclasses.replace(PATHS_SCALE, cells=3)
     with Store(tmp_path / "s.h5", mode="a") as store:
-        for proto, path in (("i", "cg"), ("i", "cg-x4"), ("ii", "md")):
+        for proto, path in (("i", "cg"), ("i", "cg-x4"), ("ii", "md"), ("ii", "md-cg")):
             rec = run_job(path_job(small, proto, path, "C6", 0))
             store.write(
                 rec["key"],
@@ -151,7 +151,12 @@ def test_paths_jobs_reach_the_ordered_fraction_figure_by_path(tmp_path):
             drawn = fig_ordered_fraction(StudyData(store), tmp_path / "figures")
     assert [p.name for p in drawn] == ["fig_ordered_fraction.png", "fig_ordered_fraction.pdf"]
     assert all(p.stat().st_size > 0 for p in drawn)
-    assert set(table) == {("vacancies", "cg"), ("vacancies", "cg x4"), ("bidisperse", "md")}
+    assert set(table) == {
+        ("vacancies", "cg"),
+        ("vacancies", "cg x4"),
+        ("bidisperse", "md"),
+        ("bidisperse", "md + cg"),
+    }
     for row in table.values():
         assert set(row) == {"C6"} and row["C6"][0] == LABELS["C6"] and row["C6"][2] == 1
 

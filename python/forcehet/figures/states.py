@@ -39,7 +39,8 @@ def split(data, group: str, label: str) -> dict:
 
 def relaxation_path(rec) -> str:
     """The relaxation path of a record: its "method" (metadata params, else the protocol's
-    parameters) plus " x<steps>" when the removal was done in several steps."""
+    parameters), " x<steps>" when the removal was done in several steps and " + <finish>"
+    when a quench was finished by a minimiser ("md + cg")."""
     md = rec.metadata
     params = md.get("params", {}) or {}
     proto = md.get("protocol_params", {}) or {}
@@ -49,4 +50,6 @@ def relaxation_path(rec) -> str:
         steps = int(steps)
     except (TypeError, ValueError):
         steps = 1
-    return f"{method} x{steps}" if steps > 1 else str(method)
+    finish = params.get("finish") or proto.get("finish")
+    path = f"{method} x{steps}" if steps > 1 else str(method)
+    return f"{path} + {finish}" if finish else path
