@@ -25,33 +25,19 @@ from pathlib import Path
 
 import numpy as np
 
+from _compare import same_minimum
 from forcehet.store.results import Store
-from forcehet.system.contact_network import contacts
 
 OUT = Path(__file__).resolve().parent / "out"
 
 
 def compare(quenched, finished) -> dict:
     """One pair of records (StoreRecord of path "md", of path "md-cg") compared."""
-    a, b = quenched.packing, finished.packing
-    ca, cb = contacts(a), contacts(b)
-    d = b.positions - a.positions
-    d -= np.round(d / a.box) * a.box
-    backbone = ~(ca.rattlers | cb.rattlers)
     ra, rb = quenched.relaxation, finished.relaxation
-
-    def pairs(c):
-        keep = c.backbone
-        return set(zip(c.i[keep].tolist(), c.j[keep].tolist(), strict=True))
-
     return {
         "key": finished.key,
-        "n": int(a.n),
-        "rattlers": int(ca.n_rattlers),
-        "same_rattlers": bool(np.array_equal(ca.rattlers, cb.rattlers)),
-        "same_backbone_contacts": pairs(ca) == pairs(cb),
-        "backbone_max_displacement": float(np.abs(d[backbone]).max()),
-        "rattler_max_displacement": float(np.abs(d[~backbone]).max()) if (~backbone).any() else 0.0,
+        "n": int(quenched.packing.n),
+        **same_minimum(quenched.packing, finished.packing),
         "energy_rel_diff": abs(rb["energy"] - ra["energy"]) / abs(ra["energy"]),
         "pressure_rel_diff": abs(rb["pressure"] - ra["pressure"]) / abs(ra["pressure"]),
         "md_steps": int(ra["steps"]),

@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 from scipy.stats import ks_2samp
 
+from _compare import same_minimum
 from forcehet.protocols.sedimentation import sediment, sediment_amorphous, window_statistics
-from forcehet.system.contact_network import contacts
 
 OUT = Path(__file__).resolve().parent / "out"
 
@@ -55,18 +55,6 @@ def one(cells, label: str, seed: int, settle: float | None, finish: str = "fire"
         "f_std": float(np.std(w["f"])),
     }
     return row, w["f"], r.packing
-
-
-def same_minimum(a, b) -> dict:
-    """How far packing b is from packing a off the rattlers (x, y periodic, z open)."""
-    ca, cb = contacts(a), contacts(b)
-    d = b.positions - a.positions
-    d[:, :2] -= np.round(d[:, :2] / a.box[:2]) * a.box[:2]
-    backbone = ~(ca.rattlers | cb.rattlers)
-    return {
-        "backbone_max_displacement": float(np.abs(d[backbone]).max()),
-        "same_rattlers": bool(np.array_equal(ca.rattlers, cb.rattlers)),
-    }
 
 
 def main() -> None:
