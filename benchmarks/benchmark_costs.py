@@ -24,7 +24,7 @@ from pathlib import Path
 
 from forcehet.study.costs import CALIBRATION, calibrate, job_class, job_size
 from forcehet.study.jobs import run_job
-from forcehet.study.plan import QUENCH_FINISH, Job
+from forcehet.study.plan import QUENCH_FINISH_APART, Job
 
 #: (class, N, CPU s, source): measurements at the study's size from the docs.
 ANCHORS = [
@@ -44,11 +44,12 @@ ANCHORS = [
 
 def md_calibration_jobs() -> list:
     """Quenched-MD variants of protocols (i) and (ii) at three small sizes, weak and strong,
-    by damped MD alone, and for protocol (ii) also finished by CG (plan.QUENCH_FINISH, as
-    the paper scale runs them)."""
+    by damped MD alone, and for protocol (ii) also finished by CG (plan.QUENCH_FINISH_APART,
+    as the paper scale runs them)."""
     jobs = []
     for kind in ("vacancies", "bidisperse"):
-        finishes = (("", {}), ("/finished", QUENCH_FINISH)) if kind == "bidisperse" else (("", {}),)
+        finished = ("/finished", QUENCH_FINISH_APART)
+        finishes = (("", {}), finished) if kind == "bidisperse" else (("", {}),)
         for cells in (3, 5, 8):
             for label in ("C2", "C11"):
                 for name, finish in finishes:

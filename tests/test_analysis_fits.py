@@ -103,3 +103,9 @@ def test_depth_normalised_forces_remove_a_linear_gradient():
     assert np.std(out["f"]) < 0.3 * np.std(global_f)
     with pytest.raises(ValueError, match="slab"):
         analysis.depth_normalised_forces(p, c, slab=0.0)
+
+
+def test_a_window_that_holds_no_force_is_refused():
+    # two forces far above the window: no moments to report, so no NaN either
+    with pytest.raises(ValueError, match=r"holds none of the 2 forces"):
+        analysis.gaussian_peak_fit(np.array([2.477, 2.756]), (1.82, 2.19))

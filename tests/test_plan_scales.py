@@ -14,6 +14,8 @@ from forcehet.study.plan import (
     PATHS,
     PATHS_SCALE,
     QUENCH_FINISH,
+    QUENCH_FINISH_APART,
+    QUICK,
     SCALES,
     STUDY,
     jobs,
@@ -65,17 +67,27 @@ def test_study_scale_is_the_papers_jobs_of_figs_1_to_6_9_10():
     assert not [j for j in js if j.key.split("/")[0] in ("iii", "fig8", "i-md", "ii-md")]
 
 
+def test_paper_scale_bounds_sedimentation_by_its_own_steps():
+    sediments = [j for j in jobs(PAPER) if j.kind.startswith("sediment")]
+    assert len(sediments) == 5 * (len(LABELS) + 1)
+    assert {j.params["max_steps"] for j in sediments} == {PAPER.sediment_max_steps}
+    assert PAPER.sediment_max_steps >= 2_000_000  # C9 at N = 32,000 needs 1.3e6
+    quick = [j for j in jobs(QUICK) if j.kind.startswith("sediment")]
+    assert {j.params["max_steps"] for j in quick} == {1_000_000}
+
+
 def test_paper_scale_keeps_fig8():
     keys = {j.key for j in jobs(PAPER)}
     assert {"fig8/glass/seed0", "fig8/melted/seed0"} <= keys
 
 
-def test_paper_scale_finishes_only_protocol_ii_quenches_by_cg():
+def test_paper_scale_finishes_only_protocol_ii_quenches_by_cg_with_rattlers_apart():
     md = [j for j in jobs(PAPER) if j.params.get("method") == "md"]
     assert len(md) == 2 * 2 * len(LABELS)
+    assert QUENCH_FINISH_APART == {**QUENCH_FINISH, "rattlers": "apart"}
     for j in md:
-        finished = {k: j.params[k] for k in QUENCH_FINISH if k in j.params}
-        assert finished == (QUENCH_FINISH if j.kind == "bidisperse" else {}), j.key
+        finished = {k: j.params[k] for k in QUENCH_FINISH_APART if k in j.params}
+        assert finished == (QUENCH_FINISH_APART if j.kind == "bidisperse" else {}), j.key
     assert {j.key.split("/")[0] for j in md} == {"i-md", "ii-md"}
 
 

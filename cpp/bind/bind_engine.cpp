@@ -112,7 +112,7 @@ py::dict minimize(const DoubleArray& positions, const DoubleArray& radii, const 
                   const std::string& potential, double k, const StopCriteria& stop, double skin,
                   const FireParams& fire, const CgParams& cg, const py::object& progress,
                   const LbfgsParams& lbfgs, const NewtonParams& newton, double gravity,
-                  const py::object& base_z) {
+                  const py::object& base_z, const py::object& pinned) {
   const auto x0 = positions_view(positions, "positions");
   const auto r = vector_view(radii, x0.rows(), "radii", true);
   const Box b = make_box(box, periodic);
@@ -120,10 +120,13 @@ py::dict minimize(const DoubleArray& positions, const DoubleArray& radii, const 
   check_stiffness(k);
   if (method != "fire" && method != "cg" && method != "lbfgs" && method != "newton")
     throw InvalidArgument("method must be 'fire', 'cg', 'lbfgs' or 'newton', got '" + method + "'");
-  const Scene scene = make_scene(b, gravity, base_z);
-  // Newton's Hessian holds the pair terms only (the base's curvature is not in it).
+  Scene scene = make_scene(b, gravity, base_z);
+  set_pinned(scene, pinned, x0.rows());
+  // Newton's Hessian holds the pair terms only (the base's curvature is not in it) and moves
+  // every particle.
   if (method == "newton" && scene.external())
-    throw InvalidArgument("method 'newton' takes no gravity or base: use 'fire', 'cg' or 'lbfgs'");
+    throw InvalidArgument(
+        "method 'newton' takes no gravity, base or pinned particles: use 'fire', 'cg' or 'lbfgs'");
   stop.validate();
   fire.validate();
   cg.validate();
@@ -273,9 +276,10 @@ void bind_engine(py::module_& m) {
         py::arg("k"), py::arg("stop"), py::arg("skin"), py::arg("fire"), py::arg("cg"),
         py::arg("progress") = py::none(), py::arg_v("lbfgs", LbfgsParams(), "LbfgsParams()"),
         py::arg_v("newton", NewtonParams(), "NewtonParams()"), py::arg("gravity") = 0.0,
-        py::arg("base_z") = py::none(),
+        py::arg("base_z") = py::none(), py::arg("pinned") = py::none(),
         "Minimise the energy in one call (GIL released), with gravity g (k d0 / m) along -z\n"
-        "and a flat base at base_z when given (z open). Returns a dict with new positions.");
+        "and a flat base at base_z when given (z open), the particles of the (N,) bool mask\n"
+        "pinned held in place. Returns a dict with new positions.");
 }
 
 }  // namespace forcehet::bind

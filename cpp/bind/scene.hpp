@@ -4,7 +4,9 @@
 #pragma once
 
 #include <cmath>
+#include <string>
 #include <utility>
+#include <vector>
 
 #include "arrays.hpp"
 #include "forcehet/external.hpp"
@@ -12,13 +14,15 @@
 
 namespace forcehet::bind {
 
-/// The external terms of a call: gravity g >= 0 (units k d0 / m) and an optional base.
+/// The external terms of a call: gravity g >= 0 (units k d0 / m), an optional base and the
+/// particles held in place (indices, empty for none).
 struct Scene {
   double gravity = 0.0;
   bool has_base = false;
   double base_z = 0.0;
+  std::vector<int> pinned;
 
-  bool external() const { return has_base; }  // gravity needs a base (checked)
+  bool external() const { return has_base || !pinned.empty(); }  // gravity needs a base
 };
 
 /// Checks gravity and base_z (None or a finite height) against the box; every error names
@@ -38,24 +42,52 @@ inline Scene make_scene(const Box& b, double gravity, const py::object& base) {
   return s;
 }
 
+/// Sets the scene's pinned particles from an optional (N,) bool mask; an error names the
+/// parameter.
+inline void set_pinned(Scene& s, const py::object& pinned, Eigen::Index n) {
+  if (pinned.is_none()) return;
+  const std::string want =
+      "pinned must be None or a bool array of shape (N,) = (" + std::to_string(n) + ",)";
+  // The dtype is checked, not converted: an index array read as a mask would pin others.
+  if (!py::isinstance<py::array_t<bool>>(pinned)) throw InvalidArgument(want);
+  const auto mask = py::array_t<bool, py::array::c_style>::ensure(pinned);
+  if (!mask || mask.ndim() != 1 || mask.shape(0) != n) throw InvalidArgument(want);
+  const bool* m = mask.data();
+  for (Eigen::Index p = 0; p < n; ++p)
+    if (m[p]) s.pinned.push_back(static_cast<int>(p));
+}
+
+namespace detail {
+/// fn(ff) with the given terms, and the pinned particles after them when there are any.
+template <class Pot, class Fn, class... Terms>
+auto with_terms(const Pot& pot, const Eigen::VectorXd& radii, const Box& box, double skin,
+                const Scene& s, Fn&& fn, const Terms&... terms) {
+  if (!s.pinned.empty()) {
+    using All = Externals<Terms..., Pinned>;
+    ForceField<Pot, All> ff(pot, radii, box, skin, All(terms..., Pinned{&s.pinned}));
+    return fn(ff);
+  }
+  if constexpr (sizeof...(Terms) == 0) {
+    ForceField ff(pot, radii, box, skin);
+    return fn(ff);
+  } else {
+    using All = Externals<Terms...>;
+    ForceField<Pot, All> ff(pot, radii, box, skin, All(terms...));
+    return fn(ff);
+  }
+}
+}  // namespace detail
+
 /// fn(ff) with the ForceField of the scene: ForceField<Pot> without external terms, else
-/// with the base, and with gravity when g > 0.
+/// with the base, with gravity when g > 0, and with the pinned particles last.
 template <class Pot, class Fn>
 auto with_scene(const Pot& pot, const Eigen::VectorXd& radii, const Box& box, double skin,
                 const Scene& s, Fn&& fn) {
-  if (!s.has_base) {
-    ForceField ff(pot, radii, box, skin);
-    return fn(ff);
-  }
+  if (!s.has_base) return detail::with_terms(pot, radii, box, skin, s, fn);
   const FlatBase<Pot> base{pot, s.base_z};
-  if (s.gravity > 0.0) {
-    using Terms = Externals<Gravity, FlatBase<Pot>>;
-    ForceField<Pot, Terms> ff(pot, radii, box, skin, Terms(Gravity{s.gravity}, base));
-    return fn(ff);
-  }
-  using Terms = Externals<FlatBase<Pot>>;
-  ForceField<Pot, Terms> ff(pot, radii, box, skin, Terms(base));
-  return fn(ff);
+  if (s.gravity > 0.0)
+    return detail::with_terms(pot, radii, box, skin, s, fn, Gravity{s.gravity}, base);
+  return detail::with_terms(pot, radii, box, skin, s, fn, base);
 }
 
 }  // namespace forcehet::bind

@@ -336,10 +336,11 @@ def md_stability_limit(potential: str, k: typing.SupportsFloat | typing.Supports
     """
     dt_limit = 2 / sqrt(2 kappa z_max), kappa the contact stiffness, z_max = 12.
     """
-def minimize(positions: numpy.typing.NDArray[numpy.float64], radii: numpy.typing.NDArray[numpy.float64], box: numpy.typing.NDArray[numpy.float64], periodic: typing.Annotated[collections.abc.Sequence[bool], "FixedSize(3)"], method: str, potential: str, k: typing.SupportsFloat | typing.SupportsIndex, stop: StopCriteria, skin: typing.SupportsFloat | typing.SupportsIndex, fire: FireParams, cg: CgParams, progress: typing.Any = None, lbfgs: LbfgsParams = ..., newton: NewtonParams = ..., gravity: typing.SupportsFloat | typing.SupportsIndex = 0.0, base_z: typing.Any = None) -> dict:
+def minimize(positions: numpy.typing.NDArray[numpy.float64], radii: numpy.typing.NDArray[numpy.float64], box: numpy.typing.NDArray[numpy.float64], periodic: typing.Annotated[collections.abc.Sequence[bool], "FixedSize(3)"], method: str, potential: str, k: typing.SupportsFloat | typing.SupportsIndex, stop: StopCriteria, skin: typing.SupportsFloat | typing.SupportsIndex, fire: FireParams, cg: CgParams, progress: typing.Any = None, lbfgs: LbfgsParams = ..., newton: NewtonParams = ..., gravity: typing.SupportsFloat | typing.SupportsIndex = 0.0, base_z: typing.Any = None, pinned: typing.Any = None) -> dict:
     """
     Minimise the energy in one call (GIL released), with gravity g (k d0 / m) along -z
-    and a flat base at base_z when given (z open). Returns a dict with new positions.
+    and a flat base at base_z when given (z open), the particles of the (N,) bool mask
+    pinned held in place. Returns a dict with new positions.
     """
 def neighbor_pairs(positions: numpy.typing.NDArray[numpy.float64], radii: numpy.typing.NDArray[numpy.float64], box: numpy.typing.NDArray[numpy.float64], periodic: typing.Annotated[collections.abc.Sequence[bool], "FixedSize(3)"], skin: typing.SupportsFloat | typing.SupportsIndex, brute_force: bool = False) -> tuple:
     """

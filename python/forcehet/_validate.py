@@ -29,6 +29,17 @@ def real_array(value, name: str, shape: tuple, *, positive: bool = False) -> np.
     return arr
 
 
+def as_mask(value, n: int, name: str) -> np.ndarray:
+    """Return `value` as a C-contiguous (n,) bool array; ValueError names `name` for any other
+    dtype (integers too: an index array is not a mask) or shape."""
+    arr = np.asarray(value)
+    if arr.dtype != np.bool_:
+        raise ValueError(f"{name} must be a bool array of shape ({n},), got dtype {arr.dtype}")
+    if arr.shape != (n,):
+        raise ValueError(f"{name} must have shape ({n},), got {arr.shape}")
+    return np.ascontiguousarray(arr)
+
+
 def real_number(value, name: str, *, low=None, high=None, low_open=False, high_open=False) -> float:
     """A finite real number in the interval given; ValueError names the range otherwise."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <type_traits>
+#include <vector>
 
 #include "forcehet/external.hpp"
 #include "forcehet/forces.hpp"
@@ -138,4 +139,26 @@ TEST_CASE("bad parameters are refused") {
   p.damping = 0.0;
   p.temperature = 1e-3;  // a bath without friction
   CHECK_THROWS_AS(p.validate(stability_limit(2.0)), InvalidArgument);
+}
+
+TEST_CASE("pinned particles lose their net force after every other term, and only they") {
+  const std::vector<int> pinned = {1, 3};
+  using Scene = Externals<Gravity, FlatBase<Harmonic>, Pinned>;
+  STATIC_REQUIRE(Scene::active);
+  const Scene scene(Gravity{0.01}, FlatBase<Harmonic>{Harmonic{1.0}, 0.0}, Pinned{&pinned});
+  using Free = Externals<Gravity, FlatBase<Harmonic>>;
+  const Free free_scene(Gravity{0.01}, FlatBase<Harmonic>{Harmonic{1.0}, 0.0});
+  const int n = 4;
+  const double x[3 * n] = {0.1, 0.2, 0.3, 1.0, 1.1, 0.25, 2.0, 0.5, 0.71, 0.4, 0.4, 0.1};
+  const double radii[n] = {0.5, 0.45, 0.55, 0.5};
+  double f[3 * n], g[3 * n];
+  for (int q = 0; q < 3 * n; ++q) f[q] = g[q] = 0.1 * (q + 1);  // as if pair forces were there
+  const double e = scene.add(x, radii, f, n);
+  const double e_free = free_scene.add(x, radii, g, n);
+  CHECK(e == e_free);  // pinning adds no energy
+  for (int p = 0; p < n; ++p)
+    for (int a = 0; a < 3; ++a) {
+      const bool held = p == 1 || p == 3;
+      CHECK(f[3 * p + a] == (held ? 0.0 : g[3 * p + a]));
+    }
 }

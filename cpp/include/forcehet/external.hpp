@@ -11,6 +11,7 @@
 #include <tuple>
 #include <type_traits>
 #include <utility>
+#include <vector>
 
 #include "forcehet/types.hpp"
 
@@ -70,6 +71,21 @@ struct FlatBase {
       total += pot.force(h, radii[p]);
     }
     return {c, total};
+  }
+};
+
+/// Particles held in place (LAMMPS's `fix setforce 0 0 0` on a group): their net force is set
+/// to zero after every other term has added its own, so an engine that starts them at rest
+/// never moves them and its force test runs over the free particles only. Their pair energy
+/// stays in E: it changes only as the free particles move, so E and F remain consistent for
+/// the line searches. Must be the last term of an Externals list.
+struct Pinned {
+  static constexpr bool active = true;
+  const std::vector<int>* index = nullptr;  // particle indices, owned by the caller
+
+  double add(const double*, const double*, double* f, int) const {
+    for (const int p : *index) f[3 * p] = f[3 * p + 1] = f[3 * p + 2] = 0.0;
+    return 0.0;
   }
 };
 

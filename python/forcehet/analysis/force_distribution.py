@@ -197,6 +197,11 @@ def gaussian_peak_fit(f, window: tuple | None = None) -> dict:
     sel = counts[lo : hi + 1]
     centres = 0.5 * (edges[lo : hi + 1] + edges[lo + 1 : hi + 2])
     inside = f[(f >= w_lo) & (f < w_hi)]
+    if inside.size == 0:  # only a window given by the caller can miss every force
+        raise ValueError(
+            f"window={window!r} holds none of the {f.size} forces (they lie in "
+            f"[{f.min():.3g}, {f.max():.3g}])"
+        )
     f_std = float(f.std())
     reasons = []
     populated = np.flatnonzero(counts)

@@ -10,11 +10,13 @@ given. ``DEFAULT_FTOL`` is justified in docs/tradeoffs.md.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 
 from forcehet import _core
-from forcehet._validate import choice, real_number
+from forcehet._validate import as_mask, choice, real_number
 from forcehet.relax.md import quench
+from forcehet.relax.rattlers_apart import relax_apart
 from forcehet.relax.result import (
     DEFAULT_FTOL,
     MinimizeResult,
@@ -27,6 +29,9 @@ from forcehet.system.model import Model, as_model
 from forcehet.system.packing import Packing
 
 METHODS = ("fire", "cg", "lbfgs", "newton", "md")
+#: How a minimiser treats the rattlers: with everything else, or apart from the backbone
+#: (forcehet.relax.rattlers_apart).
+RATTLER_MODES = ("together", "apart")
 #: Minimisers that can finish a quench (minimize(method="md", finish=...)): the damped MD
 #: then runs only until max |F_i| <= settle_ftol <F>, and the minimiser takes it to ftol.
 FINISHERS = ("fire", "cg", "lbfgs")
@@ -46,6 +51,8 @@ def minimize(
     newton=None,
     progress=None,
     progress_every: int = 1000,
+    pinned=None,
+    rattlers: str = "together",
     **md_options,
 ) -> MinimizeResult:
     """Minimise the energy of p at fixed box.
@@ -81,6 +88,15 @@ def minimize(
         progress: True (log records), or a callable(dict) called every progress_every
             steps that returns None or a bool; False stops the run (the result then says
             "interrupted"). Ctrl-C or SIGTERM stop a run with or without one.
+        pinned: None, or an (N,) bool mask of particles held in place ("fire", "cg" and
+            "lbfgs"): their net force is set to zero, so they do not move, and the force
+            test runs over the free particles. The energy still holds their pairs.
+        rattlers: "together" (every particle relaxes at once) or "apart": the backbone
+            relaxes with the rattlers taken out, then the rattlers relax in their cages
+            with the backbone pinned, and the whole packing must pass the same force test
+            (forcehet.relax.rattlers_apart; for "fire", "cg", "lbfgs" and a finished quench,
+            whose minimiser then relaxes this way; not under gravity, where every particle
+            carries its weight).
 
     Returns:
         MinimizeResult.
@@ -92,6 +108,41 @@ def minimize(
     """
     method = choice(method, "method", METHODS)
     model = as_model(model)
+    rattlers = choice(rattlers, "rattlers", RATTLER_MODES)
+    if pinned is not None and method not in FINISHERS:
+        raise ValueError(f"pinned takes method 'fire', 'cg' or 'lbfgs', not {method!r}")
+    if rattlers == "apart":
+        if method == "md":
+            if md_options.get("finish") is None:
+                raise ValueError(
+                    "rattlers='apart' with method 'md' needs finish (one of "
+                    f"{FINISHERS}): the damped MD itself relaxes every particle at once"
+                )
+            md_options["rattlers"] = rattlers
+        elif method not in FINISHERS:
+            raise ValueError(
+                f"rattlers='apart' takes method 'fire', 'cg' or 'lbfgs', not {method!r}"
+            )
+        elif pinned is not None:
+            raise ValueError("rattlers='apart' pins particles itself: pass pinned=None")
+        else:
+            return relax_apart(
+                p,
+                functools.partial(
+                    minimize,
+                    method=method,
+                    model=model,
+                    fire=fire,
+                    cg=cg,
+                    lbfgs=lbfgs,
+                    progress=progress,
+                    progress_every=progress_every,
+                ),
+                model=model,
+                ftol=ftol,
+                force_tol=force_tol,
+                max_steps=max_steps,
+            )
     if method == "md":
         finished = any(md_options.get(k) is not None for k in ("finish", "settle_ftol"))
         if not finished:  # finish=None and settle_ftol=None spelled out: a plain quench
@@ -113,6 +164,8 @@ def minimize(
     if method == "newton":  # its Hessian holds the pair terms only
         model.require_pair_only("minimize(method='newton')")
     model.check_packing(p.periodic)
+    if pinned is not None:
+        pinned = as_mask(pinned, p.n, "pinned")
     stop = stop_criteria(ftol, force_tol, max_steps, progress_every)
     fp = core_params(_core.FireParams, fire, "fire")
     cp = core_params(_core.CgParams, cg, "cg")
@@ -136,8 +189,11 @@ def minimize(
         np_,
         model.gravity * model.k,
         model.base_z,
+        pinned,
     )
     extra = {"python_wall_time": time.perf_counter() - t0}
+    if pinned is not None:
+        extra["pinned"] = int(pinned.sum())
     if model.has_external:
         extra.update(gravity=model.gravity, base_z=model.base_z)
     extra.update(raw.get("newton", {}))
@@ -164,6 +220,7 @@ def _finished_quench(
     progress_every: int,
     finish=None,
     settle_ftol=None,
+    rattlers: str = "together",
     **md_options,
 ) -> MinimizeResult:
     """Damped MD until max |F_i| <= settle_ftol <F>, then the minimiser `finish` to ftol
@@ -194,6 +251,7 @@ def _finished_quench(
         force_tol=force_tol,
         progress=progress,
         progress_every=progress_every,
+        rattlers=rattlers,
     )
     extra = dict(settled.extra)
     extra.update(done.extra)

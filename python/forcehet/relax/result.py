@@ -149,13 +149,19 @@ def make_result(
         result.wall_time,
     )
     if not result.converged:
-        warnings.warn(
-            f"{method} stopped by {result.stopped_by} after {result.steps} steps with max force "
-            f"{result.max_force:.3e} (asked for ftol={ftol:g}, force_tol={force_tol:g})",
-            ConvergenceWarning,
-            stacklevel=3,
-        )
+        warn_unconverged(result, stacklevel=4)
     return result
+
+
+def warn_unconverged(result: MinimizeResult, stacklevel: int = 2) -> None:
+    """ConvergenceWarning saying which test stopped a relaxation that did not converge."""
+    warnings.warn(
+        f"{result.method} stopped by {result.stopped_by} after {result.steps} steps with max "
+        f"force {result.max_force:.3e} (asked for ftol={result.ftol:g}, "
+        f"force_tol={result.force_tol:g})",
+        ConvergenceWarning,
+        stacklevel=stacklevel + 1,
+    )
 
 
 def model_params(model: Model) -> dict:

@@ -81,9 +81,12 @@ class Scale:
     melt_cells: int
     md_variants: bool  # protocols (i), (ii) again with quenched MD
     fig8: bool = True  # the glass and the partially melted crystal of Fig. 8
-    #: protocols ("i", "ii") whose MD variants' quench is finished by CG (QUENCH_FINISH)
-    #: instead of damped MD to ftol
+    #: protocols ("i", "ii") whose MD variants' quench is finished by CG with the rattlers
+    #: apart (QUENCH_FINISH_APART) instead of damped MD to ftol
     md_finish: tuple = ()
+    #: bound on the damped-MD steps of a sedimentation (the run stops when static): a taller
+    #: pile of a strongly diluted crystal collapses in avalanches that last longer
+    sediment_max_steps: int = 1_000_000
 
     @property
     def n(self) -> int:
@@ -145,6 +148,9 @@ PAPER = Scale(
     # is far cheaper; protocol (i) at strong disorder still rearranges below 1e-3 <F>
     # (docs/performance.md, "Quenches finished by a minimiser")
     md_finish=("ii",),
+    # protocol (iii) at C9 and N = 32,000 is static only after about 1.3e6 steps
+    # (docs/performance.md, "The paper scale, estimated before it runs")
+    sediment_max_steps=10_000_000,
 )
 
 
@@ -171,6 +177,10 @@ STUDY = Scale(
 #: tail below 1e-3 can be most of its steps; docs/performance.md ("Quenches finished by a
 #: minimiser") compares the two relaxations' packings record by record.
 QUENCH_FINISH = {"finish": "cg", "settle_ftol": 1e-3}
+#: The same with CG's rattlers apart from the backbone (forcehet.relax.rattlers_apart): the
+#: same minimum, and at N = 256,000 the rattlers no longer hold CG's tail
+#: (docs/performance.md, "Rattlers apart").
+QUENCH_FINISH_APART = {**QUENCH_FINISH, "rattlers": "apart"}
 
 #: Relaxation paths of the bistability study: key segment -> (method, removal steps, further
 #: protocol options). "md" is quenched (damped) molecular dynamics, "md-cg" the same finished
@@ -352,7 +362,12 @@ def _figure_jobs(s: Scale) -> list:
                 Job(
                     f"iii/{label}/seed{seed}",
                     "sediment",
-                    {"cells": s.sediment_cells, "label": label, "seed": seed},
+                    {
+                        "cells": s.sediment_cells,
+                        "label": label,
+                        "seed": seed,
+                        "max_steps": s.sediment_max_steps,
+                    },
                 )
             )
     for seed in range(s.sediment_seeds):
@@ -360,14 +375,14 @@ def _figure_jobs(s: Scale) -> list:
             Job(
                 f"iii/GA/seed{seed}",
                 "sediment_amorphous",
-                {"cells": s.sediment_cells, "seed": seed},
+                {"cells": s.sediment_cells, "seed": seed, "max_steps": s.sediment_max_steps},
             )
         )
     out.append(Job("fig8/glass/seed0", "glass", {"n": s.glass_n, "seed": 0}))
     out.append(Job("fig8/melted/seed0", "melted_crystal", {"cells": s.melt_cells, "seed": 0}))
     if s.md_variants:
         for proto, kind in (("i", "vacancies"), ("ii", "bidisperse")):
-            finish = QUENCH_FINISH if proto in s.md_finish else {}
+            finish = QUENCH_FINISH_APART if proto in s.md_finish else {}
             for cells in (s.cells, 40):
                 for label in LABELS:
                     out.append(
