@@ -35,8 +35,14 @@ ANCHORS = [
     ("i-min-strong", 16384, 10.8, "docs/performance.md, protocols at the study's size: C11, CG"),
     ("A1", 16384, 7.3, "docs/tradeoffs.md, which minimiser in which regime: A1, CG"),
     ("A2", 16384, 214.0, "docs/tradeoffs.md, which minimiser in which regime: A2, L-BFGS"),
-    ("sediment", 32000, 199.0, "docs/performance.md, dynamics: protocol (iii) C6 (core time)"),
-    ("sediment", 32000, 152.0, "docs/performance.md, dynamics: protocol (iii) C2 (core time)"),
+    ("sediment-weak", 32000, 199.0, "docs/performance.md, dynamics: protocol (iii) C6 (core time)"),
+    ("sediment-weak", 32000, 152.0, "docs/performance.md, dynamics: protocol (iii) C2 (core time)"),
+    (
+        "sediment-strong",
+        32000,
+        1783.0,
+        "docs/performance.md, the paper scale: protocol (iii) C9, 1.29e6 MD steps to static",
+    ),
     ("sediment_amorphous", 4000, 420.0, "docs/performance.md, dynamics: GA N = 4,000 (wall)"),
     ("i-md-weak", 256000, 157.0, "docs/performance.md, dynamics: quenched MD, C2, 40^3 cells"),
 ]

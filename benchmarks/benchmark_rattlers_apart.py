@@ -47,7 +47,7 @@ def one(protocol: str, cells: int, label: str, seed: int, method: str, ftol: flo
         results[mode] = r
     a = results["apart"].extra
     parts = ("rounds", "rattlers_out", "together_steps", "backbone_steps")
-    row.update({k: a.get(k) for k in parts})
+    row.update({f"apart_{k}": a.get(k) for k in parts})
     row.update(same_minimum(results["together"].packing, results["apart"].packing))
     row["energy_rel_diff"] = abs(results["apart"].energy - results["together"].energy) / abs(
         results["together"].energy
@@ -69,8 +69,9 @@ def table(rows) -> str:
             f"| ({r['protocol']}) | {r['label']} ({r['n']:,}) | {r['seed']} | {r['rattlers']:,} | "
             f"{same} | {r['backbone_max_displacement']:.1e} | {r['together_steps']:,}, "
             f"{r['together_cpu']:.1f}{conv['together']} | {r['apart_steps']:,} "
-            f"({r['together_steps']:,} + {r['backbone_steps']:,}), {r['apart_cpu']:.1f}, "
-            f"{r['rounds']}{conv['apart']} | {r['together_cpu'] / r['apart_cpu']:.1f}x |"
+            f"({r['apart_together_steps']:,} + {r['apart_backbone_steps']:,}), "
+            f"{r['apart_cpu']:.1f}, {r['apart_rounds']}{conv['apart']} | "
+            f"{r['together_cpu'] / r['apart_cpu']:.1f}x |"
         )
     return "\n".join(lines)
 

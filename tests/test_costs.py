@@ -45,9 +45,15 @@ def test_job_classes_and_sizes():
     assert CostModel({"i-md-weak": [(256, 1.0)]}).law("i-md-strong+modes")[2] == "i-md-weak"
     both = CostModel({"i-md-weak": [(256, 1.0)], "i-md-weak+modes": [(256, 5.0)]})
     assert both.law("i-md-strong+modes")[2] == "i-md-weak+modes"  # keeps the modes' cost
-    finished = Job("k", "sediment", {"cells": (2, 2, 4), "finish": "fire"})
-    assert job_class(finished) == "sediment-finish-fire"
-    assert CostModel({"sediment": [(64, 1.0)]}).law("sediment-finish-fire")[2] == "sediment"
+    finished = Job("k", "sediment", {"cells": (2, 2, 4), "label": "C2", "finish": "fire"})
+    assert job_class(finished) == "sediment-weak-finish-fire"
+    weak = CostModel({"sediment-weak": [(64, 1.0)]})
+    assert weak.law("sediment-weak-finish-fire")[2] == "sediment-weak"
+    assert job_class(Job("k", "sediment", {"cells": (2, 2, 4), "label": "C9"})) == (
+        "sediment-strong"
+    )
+    assert weak.law("sediment-strong")[2] == "sediment-weak"  # until a strong one is measured
+    assert job_class(Job("k", "sediment_amorphous", {"cells": (2, 2, 4)})) == "sediment_amorphous"
     assert job_size(Job("k", "sediment", {"cells": (2, 3, 4)})) == 96
     assert job_size(Job("k", "amorphous", {"n": 77, "phi": 0.742})) == 77
 

@@ -549,6 +549,12 @@ class Store:
         with self._op(), self._record_group(key) as (rec, verify):
             return read_tree(rec["metadata"], verify)
 
+    def relaxation_of(self, key: str) -> dict | None:
+        """The relaxation summary of one record (None when it has none), without reading
+        its arrays."""
+        with self._op(), self._record_group(key) as (rec, verify):
+            return read_tree(rec["relaxation"], verify) if "relaxation" in rec else None
+
     def has(self, key: str) -> bool:
         """Whether a complete record is stored under key."""
         with self._op():

@@ -32,7 +32,9 @@ FALLBACK = {
     "i-md-strong": "i-md-weak",
     "ii-md-strong": "ii-md-weak",
     "ii-md-weak": "i-md-weak",
-    "sediment-finish-fire": "sediment",
+    "sediment-strong": "sediment-weak",
+    "sediment-weak-finish-fire": "sediment-weak",
+    "sediment-strong-finish-fire": "sediment-strong",
     "sediment_amorphous-finish-fire": "sediment_amorphous",
 }
 
@@ -62,7 +64,11 @@ def job_class(job: Job) -> str:
         return f"{proto}-{path}-{regime}" + (f"-steps{steps}" if steps > 1 else "") + finish + modes
     if job.kind == "amorphous":
         return ("A1" if float(p.get("phi", 0.0)) >= 0.70 else "A2") + modes
-    if p.get("finish"):  # a sedimentation finished by a minimiser
+    if job.kind == "sediment":  # a diluted crystal's pile collapses for longer
+        regime = "weak" if p.get("label") in WEAK_LABELS else "strong"
+        finish = f"-finish-{p['finish']}" if p.get("finish") else ""
+        return f"sediment-{regime}{finish}" + modes
+    if p.get("finish"):  # a deposition finished by a minimiser
         return f"{job.kind}-finish-{p['finish']}" + modes
     return job.kind + modes
 
@@ -166,7 +172,8 @@ class CostModel:
 
 def calibrate(stores) -> dict:
     """{class: [(N, cpu seconds), ...]} from the records of finished stores (their metadata
-    keeps each job's kind, parameters and CPU time)."""
+    keeps each job's kind, parameters and CPU time). A record whose relaxation ran out of
+    steps is left out: its time is the bound's, not the job's."""
     from forcehet.store.results import Store
 
     out = defaultdict(list)
@@ -176,6 +183,9 @@ def calibrate(stores) -> dict:
                 meta = store.metadata_of(key)
                 seconds = meta.get("cpu_time", meta.get("wall_time"))
                 if seconds is None:
+                    continue
+                relaxation = store.relaxation_of(key) or {}
+                if relaxation.get("stopped_by") in ("steps", "max_steps"):
                     continue
                 job = Job(key, str(meta["kind"]), dict(meta.get("params") or {}))
                 out[job_class(job)].append((job_size(job), float(seconds)))
