@@ -5,7 +5,7 @@ it sits anywhere in its cage out of contact. Relaxed together with the backbone,
 touching rattler is the slowest part of the tail: its few tiny contacts keep opening and
 closing, each change is a kink in the energy that the minimiser's line searches and memory
 stumble over, and their small forces keep pulling the backbone while it creeps. In large,
-strongly disordered packings that stalls CG and FIRE far above a tight force test.
+strongly disordered packings that makes the tail of CG and FIRE several times longer.
 
 Apart, the minimiser first relaxes all particles together until max |F_i| <= SWITCH_FTOL
 <F>, by when the contact network has stopped rearranging and the rattlers are the rattlers
@@ -42,7 +42,7 @@ from forcehet.system.packing import Packing
 MAX_ROUNDS = 3
 #: max |F_i| / <F> down to which all particles relax together before the rounds: below it
 #: the contact network no longer rearranges in the strongly disordered crystals measured in
-#: docs/performance.md ("Rattlers apart"), while the stall apart removes comes later.
+#: docs/performance.md ("Rattlers apart"), while the slow tail the rattlers cause comes later.
 SWITCH_FTOL = 1e-6
 
 
@@ -69,7 +69,8 @@ def relax_apart(
     Returns:
         The last call's MinimizeResult over the whole packing, with steps, evaluations,
         list builds and wall time summed over every call, and extra: rattlers "apart",
-        rounds, rattlers_out (rattlers taken out in the last round), backbone_steps,
+        rounds (0 when the relaxation together already met the test), rattlers_out
+        (rattlers taken out in the last round), together_steps, and backbone_steps,
         cage_steps and whole_steps (summed over rounds).
     """
     if model.gravity > 0.0:
