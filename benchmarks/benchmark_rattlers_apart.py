@@ -11,13 +11,15 @@ seconds, and the ratio.
     PYTHONPATH=python python3 benchmarks/benchmark_rattlers_apart.py --cells 16 \\
         --protocol ii --labels C6 C9 C11 C12 --seeds 0 1 2
 
-Prints a markdown table and writes benchmarks/out/rattlers_apart_<protocol>_<cells>.json.
+Prints a markdown table per pair and one per label, and writes
+benchmarks/out/rattlers_apart_<protocol>_<cells>.json.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import statistics
 import time
 from pathlib import Path
 
@@ -76,6 +78,35 @@ def table(rows) -> str:
     return "\n".join(lines)
 
 
+def summary(rows) -> str:
+    """Markdown: one line per label over its seeds (docs/performance.md, "Rattlers apart")."""
+    by_label = {}
+    for r in rows:
+        by_label.setdefault((r["protocol"], r["label"]), []).append(r)
+    lines = [
+        "| label | pairs | rattlers (median) | same rattlers and backbone contacts | max "
+        "backbone displacement (d0) | max rel. energy diff. | CG steps together (median) | "
+        "apart: together to 1e-6 + backbone (median) | processor s, together / apart (sums) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for (_, label), rs in by_label.items():
+        same = sum(r["same_rattlers"] and r["same_backbone_contacts"] for r in rs)
+        together = sum(r["together_cpu"] for r in rs)
+        apart = sum(r["apart_cpu"] for r in rs)
+
+        def median(key, rs=rs):
+            return int(statistics.median(r[key] for r in rs))
+
+        lines.append(
+            f"| {label} | {len(rs)} | {median('rattlers'):,} | {same} of {len(rs)} | "
+            f"{max(r['backbone_max_displacement'] for r in rs):.1e} | "
+            f"{max(r['energy_rel_diff'] for r in rs):.1e} | {median('together_steps'):,} | "
+            f"{median('apart_together_steps'):,} + {median('apart_backbone_steps'):,} | "
+            f"{together:.1f} / {apart:.1f} = {together / apart:.1f}x |"
+        )
+    return "\n".join(lines)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--protocol", choices=sorted(PROTOCOLS), default="ii")
@@ -94,6 +125,8 @@ def main() -> None:
             )
             print(table(rows[-1:]).splitlines()[-1], flush=True)
     print(table(rows))
+    print()
+    print(summary(rows))
     OUT.mkdir(exist_ok=True)
     path = OUT / f"rattlers_apart_{args.protocol}_{args.cells}.json"
     path.write_text(json.dumps(rows, indent=1, default=float))

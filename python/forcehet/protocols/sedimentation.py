@@ -248,8 +248,8 @@ def sediment(
             damped MD only until max |F_i| <= settle_ftol <F>, then that minimiser under
             gravity to ftol (docs/performance.md, "Sedimentation finished by a minimiser",
             measures the saving and the packings at settle_ftol = 0.1). max_steps bounds
-            each of the two stages; an MD stage that reaches it warns and the minimiser
-            goes on from where it stopped.
+            each of the two stages; an MD stage that reaches it ends the relaxation there,
+            unconverged (ConvergenceWarning), without the minimiser.
         settle_ftol: in [ftol, 1), the switch of a finished sedimentation.
         window: (bottom, top) margins (d0) excluded from the depth-averaged phi.
         bin_width: slab width of the phi(z) profile (d0).
