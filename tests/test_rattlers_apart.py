@@ -174,6 +174,18 @@ def test_apart_out_of_steps_warns_once(settled):
     assert len([w for w in caught if issubclass(w.category, ConvergenceWarning)]) == 1
 
 
+def test_apart_out_of_steps_on_the_backbone_reports_the_whole_packing(settled):
+    near = fh.minimize(settled, method="cg", ftol=1e-6).packing  # the switch holds at once
+    with pytest.warns(ConvergenceWarning):
+        r = fh.minimize(near, method="cg", ftol=FTOL, rattlers="apart", max_steps=3)
+    assert not r.converged and r.stopped_by == "max_steps"
+    assert r.extra["together_steps"] == 0 and r.extra["backbone_steps"] == 3
+    assert r.packing.n == settled.n  # not the backbone's packing
+    f = np.linalg.norm(fh.forces(r.packing), axis=1)
+    assert r.max_force == pytest.approx(f.max(), rel=1e-6)  # over every particle
+    assert r.energy == pytest.approx(fh.energy(r.packing), rel=1e-12)
+
+
 def test_apart_refused_where_it_does_not_hold(loose):
     with pytest.raises(ValueError, match="rattlers must be one of"):
         fh.minimize(loose, method="cg", rattlers="out")

@@ -111,15 +111,21 @@ def _rounds(p: Packing, relax, test, model: Model, ftol, force_tol, max_steps) -
             backbone = test(current.subset(~out), max_steps=max_steps)
             calls.append(backbone)
             counts["backbone_steps"] += backbone.steps
-            if not backbone.converged:
-                return _summed(backbone, calls, counts, round_, out, max_steps)
             positions[~out] = backbone.packing.positions
+            if not backbone.converged:
+                stopped = _stopped(backbone, current.with_positions(positions), test)
+                calls.append(stopped)
+                counts["whole_steps"] += stopped.steps
+                return _summed(stopped, calls, counts, round_, out, max_steps)
             cage = test(current.with_positions(positions), max_steps=max_steps, pinned=~out)
             calls.append(cage)
             counts["cage_steps"] += cage.steps
-            if not cage.converged:
-                return _summed(cage, calls, counts, round_, out, max_steps)
             positions = cage.packing.positions
+            if not cage.converged:
+                stopped = _stopped(cage, cage.packing, test)
+                calls.append(stopped)
+                counts["whole_steps"] += stopped.steps
+                return _summed(stopped, calls, counts, round_, out, max_steps)
         last = round_ == MAX_ROUNDS
         # A minimum reached apart passes at once; a rattler whose cage closed on it while
         # the backbone relaxed holds 4 contacts now and starts the next round as backbone.
@@ -130,6 +136,17 @@ def _rounds(p: Packing, relax, test, model: Model, ftol, force_tol, max_steps) -
             return _summed(whole, calls, counts, round_, out, max_steps)
         current = whole.packing
     raise AssertionError("unreachable")
+
+
+def _stopped(stage: MinimizeResult, whole: Packing, test) -> MinimizeResult:
+    """The result over the whole packing of a round whose backbone or cage stage stopped
+    (out of steps or interrupted): the stage's own result is over part of the particles (its
+    packing, or its force test), so the whole packing is evaluated by one more call of a
+    single step, and keeps the stage's reason unless that call meets the test."""
+    result = test(whole, max_steps=1)
+    if result.converged:
+        return result
+    return dataclasses.replace(result, stopped_by=stage.stopped_by)
 
 
 def _summed(last: MinimizeResult, calls, counts, rounds: int, out, max_steps) -> MinimizeResult:
