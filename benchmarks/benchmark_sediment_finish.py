@@ -5,7 +5,11 @@ number and the std of f = F / <F> of its bulk), seed by seed, so that the differ
 the two relaxations can be set against the spread over seeds.
 
     PYTHONPATH=python python3 benchmarks/benchmark_sediment_finish.py [--cells 8 8 12]
-        [--labels C9 C12 GA] [--seeds 0 1 2] [--settle 0.1] [--finish fire]
+        [--labels C9 C12 GA] [--seeds 0 1 2] [--settle 0.1] [--finish fire] [--from-start]
+
+With --from-start the second relaxation is the minimiser alone under gravity from the start
+(sediment(method=...)), with no damped MD; a summary per label ends the output (means and
+spreads over the seeds, paired tests against MD).
 
 Label GA is the amorphous deposition (sediment_amorphous of the same column). Each finished
 row also says whether it ends in MD's own minimum: the largest displacement of a particle
@@ -23,7 +27,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from scipy.stats import ks_2samp
+from scipy.stats import ks_2samp, ttest_rel, wilcoxon
 
 from _compare import same_minimum
 from forcehet.protocols.sedimentation import sediment, sediment_amorphous, window_statistics
@@ -31,9 +35,15 @@ from forcehet.protocols.sedimentation import sediment, sediment_amorphous, windo
 OUT = Path(__file__).resolve().parent / "out"
 
 
-def one(cells, label: str, seed: int, settle: float | None, finish: str = "fire") -> tuple:
-    """(row, f, packing) of one sedimentation: by MD alone (settle None) or finished."""
-    kw = {} if settle is None else {"finish": finish, "settle_ftol": settle}
+def one(
+    cells, label: str, seed: int, settle: float | None, finish: str = "fire", start=False
+) -> tuple:
+    """(row, f, packing) of one sedimentation: by MD alone (settle None), finished, or
+    (start) by the minimiser `finish` alone from the start."""
+    if start:
+        kw = {"method": finish}
+    else:
+        kw = {} if settle is None else {"finish": finish, "settle_ftol": settle}
     c0 = time.process_time()
     if label == "GA":
         r = sediment_amorphous(cells=tuple(cells), seed=seed, **kw)
@@ -44,7 +54,13 @@ def one(cells, label: str, seed: int, settle: float | None, finish: str = "fire"
     row = {
         "label": label,
         "seed": seed,
-        "relaxation": "md" if settle is None else f"md to {settle:g} <F>, then {finish}",
+        "relaxation": (
+            f"{finish} from the start"
+            if start
+            else "md"
+            if settle is None
+            else f"md to {settle:g} <F>, then {finish}"
+        ),
         "n": int(r.packing.n),
         "md_steps": r.details["md_steps"],
         "finish_steps": r.details["finish_steps"],
@@ -53,8 +69,45 @@ def one(cells, label: str, seed: int, settle: float | None, finish: str = "fire"
         "phi_bulk": r.details["phi_bulk"],
         "z_mean": float(w["z"].mean()),
         "f_std": float(np.std(w["f"])),
+        "rattler_fraction": float(w["rattler_fraction"]),
     }
     return row, w["f"], r.packing
+
+
+def summary(rows) -> str:
+    """Markdown: per label, each relaxation's mean +- std over seeds of phi, z, std of f and
+    the rattler fraction, and the paired tests (t and Wilcoxon) of the second against MD."""
+    lines = [
+        "| label | relaxation | seeds | phi (window) | z (bulk) | std of f | rattler fraction | "
+        "processor s (sum) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    tests = []
+    for label in dict.fromkeys(r["label"] for r in rows):
+        mine = [r for r in rows if r["label"] == label]
+        paths = list(dict.fromkeys(r["relaxation"] for r in mine))
+        by = {
+            p: sorted((r for r in mine if r["relaxation"] == p), key=lambda r: r["seed"])
+            for p in paths
+        }
+        for path, rs in by.items():
+            cells = [
+                f"{np.mean([r[k] for r in rs]):.4f} +- {np.std([r[k] for r in rs], ddof=1):.4f}"
+                for k in ("phi_bulk", "z_mean", "f_std", "rattler_fraction")
+            ]
+            cpu = sum(r["cpu_seconds"] for r in rs)
+            lines.append(
+                f"| {label} | {path} | {len(rs)} | " + " | ".join(cells) + f" | {cpu:.0f} |"
+            )
+        md, other = by["md"], by[paths[-1]]
+        for k in ("phi_bulk", "z_mean", "f_std", "rattler_fraction"):
+            a = np.array([r[k] for r in md])
+            b = np.array([r[k] for r in other])
+            tests.append(
+                f"{label} {k}: mean difference {np.mean(b - a):+.4f}, paired t p = "
+                f"{ttest_rel(b, a).pvalue:.2f}, Wilcoxon p = {wilcoxon(b, a).pvalue:.2f}"
+            )
+    return "\n".join([*lines, "", *tests])
 
 
 def main() -> None:
@@ -64,12 +117,19 @@ def main() -> None:
     ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     ap.add_argument("--settle", type=float, default=0.1)
     ap.add_argument("--finish", default="fire", help="the minimiser after the MD")
+    ap.add_argument(
+        "--from-start",
+        action="store_true",
+        help="compare with the minimiser alone from the start (sediment(method=FINISH))",
+    )
     args = ap.parse_args()
     rows = []
     for label in args.labels:
         for seed in args.seeds:
             md, f_md, p_md = one(args.cells, label, seed, None)
-            fin, f_fin, p_fin = one(args.cells, label, seed, args.settle, args.finish)
+            fin, f_fin, p_fin = one(
+                args.cells, label, seed, args.settle, args.finish, start=args.from_start
+            )
             fin["ks_to_md"] = float(ks_2samp(f_md, f_fin).statistic)
             fin.update(same_minimum(p_md, p_fin))
             for row in (md, fin):
@@ -80,9 +140,12 @@ def main() -> None:
         "cells": args.cells,
         "settle": args.settle,
         "finish": args.finish,
+        "from_start": args.from_start,
         "load": os.getloadavg(),
     }
-    (OUT / "sediment_finish.json").write_text(json.dumps({"meta": meta, "rows": rows}, indent=1))
+    name = "sediment_from_start.json" if args.from_start else "sediment_finish.json"
+    (OUT / name).write_text(json.dumps({"meta": meta, "rows": rows}, indent=1))
+    print(summary(rows))
 
 
 if __name__ == "__main__":

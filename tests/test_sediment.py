@@ -166,3 +166,18 @@ def test_a_sedimentation_finished_by_a_minimiser():
         sediment((3, 3, 6), gravity=G, seed=1, finish="fire", ftol=1e-8, settle_ftol=1e-9)
     with pytest.raises(ValueError, match="settle_ftol"):  # checked without finish too
         sediment((3, 3, 6), gravity=G, seed=1, settle_ftol="x")
+
+
+def test_a_sedimentation_by_a_minimiser_alone():
+    md = sediment((3, 3, 6), label="C6", gravity=G, seed=1, window=(1.0, 1.0))
+    fire = sediment((3, 3, 6), label="C6", gravity=G, seed=1, window=(1.0, 1.0), method="fire")
+    assert fire.jammed and fire.minimization.converged and fire.minimization.method == "fire"
+    assert fire.details["md_steps"] == 0 and fire.details["finish_steps"] == fire.minimization.steps
+    assert fire.params["method"] == "fire" and "method" not in md.params
+    assert np.array_equal(fire.initial.positions, md.initial.positions)  # the same pile
+    assert fire.base_force == pytest.approx(fire.packing.n * G, rel=1e-6)
+    assert fire.phi_bulk == pytest.approx(md.phi_bulk, abs=0.01)
+    with pytest.raises(ValueError, match="needs method='md'"):
+        sediment((3, 3, 6), label="C6", gravity=G, seed=1, method="fire", finish="cg")
+    with pytest.raises(ValueError, match="method must be one of"):
+        sediment((3, 3, 6), label="C6", gravity=G, seed=1, method="newton")

@@ -111,21 +111,30 @@ def _relax(
     progress,
     finish,
     settle_ftol,
+    method="md",
 ) -> ProtocolResult:
     top = float(np.max(initial.positions[:, 2] + initial.radii))
     if top - window[1] <= window[0]:
         raise ValueError(f"window={window}: the pile (height {top:.2f} d0) is too thin for it")
-    relaxed = minimize(
-        initial,
-        method="md",
-        model=model,
-        ftol=ftol,
-        max_steps=max_steps,
-        progress=progress,
-        damping=damping,
-        dt=dt,
-        **({} if finish is None else {"finish": finish, "settle_ftol": settle_ftol}),
-    )
+    if method == "md":
+        relaxed = minimize(
+            initial,
+            method="md",
+            model=model,
+            ftol=ftol,
+            max_steps=max_steps,
+            progress=progress,
+            damping=damping,
+            dt=dt,
+            **({} if finish is None else {"finish": finish, "settle_ftol": settle_ftol}),
+        )
+        md_steps = int(relaxed.extra.get("md_steps", relaxed.steps))
+        finish_steps = int(relaxed.extra.get("finish_steps", 0))
+    else:  # the minimiser under gravity from the start
+        relaxed = minimize(
+            initial, method=method, model=model, ftol=ftol, max_steps=max_steps, progress=progress
+        )
+        md_steps, finish_steps = 0, relaxed.steps
     final = relaxed.packing
     if np.min(final.positions[:, 2]) < model.base_z:
         raise ValueError(
@@ -172,17 +181,23 @@ def _relax(
             "contacts": c,
             "base_contacts": int(load["base_contacts"]),
             "base_force": float(load["base_force"]),
-            "md_steps": int(relaxed.extra.get("md_steps", relaxed.steps)),
-            "finish_steps": int(relaxed.extra.get("finish_steps", 0)),
+            "md_steps": md_steps,
+            "finish_steps": finish_steps,
         },
     )
 
 
-def _finish(finish, settle_ftol, ftol) -> tuple:
+def _finish(finish, settle_ftol, ftol, method) -> tuple:
+    """(method, finish, settle_ftol) checked: a finish needs the damped MD it finishes."""
+    method = choice(method, "method", ("md", *FINISHERS))
     settle_ftol = real_number(settle_ftol, "settle_ftol", low=ftol, high=1.0, high_open=True)
     if finish is None:
-        return None, None
-    return choice(finish, "finish", FINISHERS), settle_ftol
+        return method, None, None
+    if method != "md":
+        raise ValueError(
+            f"finish={finish!r} ends a damped MD: it needs method='md', not {method!r}"
+        )
+    return method, choice(finish, "finish", FINISHERS), settle_ftol
 
 
 def _common(gravity, damping, ftol, max_steps, window, bin_width, seed, model):
@@ -232,6 +247,7 @@ def sediment(
     progress=None,
     finish: str | None = None,
     settle_ftol: float = SETTLE_FTOL,
+    method: str = "md",
 ) -> ProtocolResult:
     """Protocol (iii): fcc at phi_fcc on a flat base, a fraction removed, relaxed under gravity.
 
@@ -251,6 +267,10 @@ def sediment(
             each of the two stages; an MD stage that reaches it ends the relaxation there,
             unconverged (ConvergenceWarning), without the minimiser.
         settle_ftol: in [ftol, 1), the switch of a finished sedimentation.
+        method: "md" (damped MD, the study's) or one of FINISHERS: that minimiser under
+            gravity from the start instead, without MD (damping and dt unused; a different
+            relaxation path, whose packings docs/performance.md, "Sedimentation by a
+            minimiser alone", compares with MD's).
         window: (bottom, top) margins (d0) excluded from the depth-averaged phi.
         bin_width: slab width of the phi(z) profile (d0).
         model: the pair Model (None: harmonic, k = 1); the protocol adds gravity and the base.
@@ -259,15 +279,16 @@ def sediment(
         ProtocolResult with details base_z, surface_z (top of the pile), window (z_lo, z_hi)
         and phi_bulk (packing fraction in it), profile_z and profile_phi (slab centres and phi,
         exact sphere-slab volumes), contacts (particle-particle, forcehet.Contacts),
-        base_contacts and base_force (= the total weight N m g when static), md_steps and
-        finish_steps (the minimiser's, 0 without finish).
+        base_contacts and base_force (= the total weight N m g when static), md_steps (the
+        damped MD's, 0 with a minimiser for method) and finish_steps (the minimiser's, 0
+        by damped MD alone).
     """
     nx, ny, nz = cell_counts(cells)
     fraction, label = _fraction(0.0 if fraction is None and label is None else fraction, label)
     gravity, damping, ftol, max_steps, window, bin_width, seed, scene = _common(
         gravity, damping, ftol, max_steps, window, bin_width, seed, model
     )
-    finish, settle_ftol = _finish(finish, settle_ftol, ftol)
+    method, finish, settle_ftol = _finish(finish, settle_ftol, ftol, method)
     _check_load(gravity, 2 * nz)
     crystal = fcc((nx, ny, nz), phi=PHI_FCC)
     keep = np.ones(crystal.n, dtype=bool)
@@ -290,6 +311,7 @@ def sediment(
         window=window,
         bin_width=bin_width,
         **({} if finish is None else {"finish": finish, "settle_ftol": settle_ftol}),
+        **({} if method == "md" else {"method": method}),
     )
     return _relax(
         initial,
@@ -305,6 +327,7 @@ def sediment(
         progress=progress,
         finish=finish,
         settle_ftol=settle_ftol,
+        method=method,
     )
 
 
@@ -327,6 +350,7 @@ def sediment_amorphous(
     progress=None,
     finish: str | None = None,
     settle_ftol: float = SETTLE_FTOL,
+    method: str = "md",
 ) -> ProtocolResult:
     """GA: random positions in a dilute column deposited under gravity on the base.
 
@@ -339,7 +363,8 @@ def sediment_amorphous(
         phi_initial: packing fraction of the initial column in (0, 0.5]; its overlaps are
             removed by FIRE (no gravity) before the deposition.
         the rest: as in ``sediment`` (seed draws the initial positions; finish and
-            settle_ftol end the deposition with a minimiser the same way).
+            settle_ftol end the deposition with a minimiser the same way, and method
+            deposits it by a minimiser under gravity instead of damped MD).
     """
     nx, ny, nz = cell_counts((20, 20, 20) if cells is None else cells)
     n = integer(4 * nx * ny * nz if n is None else n, "n", low=1, high=MAX_PARTICLES)
@@ -349,7 +374,7 @@ def sediment_amorphous(
     gravity, damping, ftol, max_steps, window, bin_width, seed, scene = _common(
         gravity, damping, ftol, max_steps, window, bin_width, seed, model
     )
-    finish, settle_ftol = _finish(finish, settle_ftol, ftol)
+    method, finish, settle_ftol = _finish(finish, settle_ftol, ftol, method)
     # Settled near random close packing, the column is about n / (0.64 width^2) d0 high.
     _check_load(gravity, n * np.pi / 6.0 / (0.64 * width * width))
     height = n * np.pi / 6.0 / (phi_initial * width * width)
@@ -375,6 +400,7 @@ def sediment_amorphous(
         window=window,
         bin_width=bin_width,
         **({} if finish is None else {"finish": finish, "settle_ftol": settle_ftol}),
+        **({} if method == "md" else {"method": method}),
     )
     return _relax(
         initial,
@@ -390,4 +416,5 @@ def sediment_amorphous(
         progress=progress,
         finish=finish,
         settle_ftol=settle_ftol,
+        method=method,
     )
