@@ -15,7 +15,6 @@ from forcehet.study.plan import (
     PATHS_SCALE,
     QUENCH_FINISH,
     QUENCH_FINISH_APART,
-    QUICK,
     SCALES,
     STUDY,
     jobs,
@@ -65,15 +64,6 @@ def test_study_scale_is_the_papers_jobs_of_figs_1_to_6_9_10():
     with_modes = {j.key for j in js if j.params.get("modes_k", 0) > 0}
     assert with_modes == {"fcc/reference"} | {f"i/{lab}/seed0" for lab in LABELS}
     assert not [j for j in js if j.key.split("/")[0] in ("iii", "fig8", "i-md", "ii-md")]
-
-
-def test_paper_scale_bounds_sedimentation_by_its_own_steps():
-    sediments = [j for j in jobs(PAPER) if j.kind.startswith("sediment")]
-    assert len(sediments) == 5 * (len(LABELS) + 1)
-    assert {j.params["max_steps"] for j in sediments} == {PAPER.sediment_max_steps}
-    assert PAPER.sediment_max_steps >= 2_000_000  # C9 at N = 32,000 needs 1.3e6
-    quick = [j for j in jobs(QUICK) if j.kind.startswith("sediment")]
-    assert {j.params["max_steps"] for j in quick} == {1_000_000}
 
 
 def test_paper_scale_keeps_fig8():

@@ -3,11 +3,14 @@ the phi(z) profile, the base load, and the amorphous sedimented packing GA."""
 
 from __future__ import annotations
 
+import inspect
+
 import numpy as np
 import pytest
 
 import forcehet as fh
 from forcehet.protocols.sedimentation import (
+    SEDIMENT_MAX_STEPS,
     in_window,
     normal_stress_profile,
     phi_profile,
@@ -181,3 +184,10 @@ def test_a_sedimentation_by_a_minimiser_alone():
         sediment((3, 3, 6), label="C6", gravity=G, seed=1, method="fire", finish="cg")
     with pytest.raises(ValueError, match="method must be one of"):
         sediment((3, 3, 6), label="C6", gravity=G, seed=1, method="newton")
+
+
+def test_the_step_bound_covers_the_slow_collapses():
+    # a C12 pile of 1,966 spheres needs 1.26e6 damped-MD steps, C9 at N = 32,000 1.29e6
+    for protocol in (sediment, sediment_amorphous):
+        bound = inspect.signature(protocol).parameters["max_steps"].default
+        assert bound == SEDIMENT_MAX_STEPS >= 5_000_000, protocol

@@ -84,9 +84,6 @@ class Scale:
     #: protocols ("i", "ii") whose MD variants' quench is finished by CG with the rattlers
     #: apart (QUENCH_FINISH_APART) instead of damped MD to ftol
     md_finish: tuple = ()
-    #: bound on the damped-MD steps of a sedimentation (the run stops when static): a taller
-    #: pile of a strongly diluted crystal collapses in avalanches that last longer
-    sediment_max_steps: int = 1_000_000
 
     @property
     def n(self) -> int:
@@ -148,9 +145,6 @@ PAPER = Scale(
     # is far cheaper; protocol (i) at strong disorder still rearranges below 1e-3 <F>
     # (docs/performance.md, "Quenches finished by a minimiser")
     md_finish=("ii",),
-    # protocol (iii) at C9 and N = 32,000 is static only after about 1.3e6 steps
-    # (docs/performance.md, "The paper scale, estimated before it runs")
-    sediment_max_steps=10_000_000,
 )
 
 
@@ -362,12 +356,7 @@ def _figure_jobs(s: Scale) -> list:
                 Job(
                     f"iii/{label}/seed{seed}",
                     "sediment",
-                    {
-                        "cells": s.sediment_cells,
-                        "label": label,
-                        "seed": seed,
-                        "max_steps": s.sediment_max_steps,
-                    },
+                    {"cells": s.sediment_cells, "label": label, "seed": seed},
                 )
             )
     for seed in range(s.sediment_seeds):
@@ -375,7 +364,7 @@ def _figure_jobs(s: Scale) -> list:
             Job(
                 f"iii/GA/seed{seed}",
                 "sediment_amorphous",
-                {"cells": s.sediment_cells, "seed": seed, "max_steps": s.sediment_max_steps},
+                {"cells": s.sediment_cells, "seed": seed},
             )
         )
     out.append(Job("fig8/glass/seed0", "glass", {"n": s.glass_n, "seed": 0}))
