@@ -147,7 +147,7 @@ py::dict minimize(const DoubleArray& positions, const DoubleArray& radii, const 
         ForceField ff(pot, Eigen::VectorXd(r), b, skin);
         return minimize_newton(ff, x, stop, fire, lbfgs, newton, hooks, &stats);
       }
-      return with_scene(pot, Eigen::VectorXd(r), b, skin, scene, [&](auto& ff) {
+      return with_scene<true>(pot, Eigen::VectorXd(r), b, skin, scene, [&](auto& ff) {
         if (method == "lbfgs") return minimize_lbfgs(ff, x, stop, lbfgs, hooks);
         return method == "fire" ? minimize_fire(ff, x, stop, fire, hooks)
                                 : minimize_cg(ff, x, stop, cg, hooks);

@@ -58,14 +58,17 @@ inline void set_pinned(Scene& s, const py::object& pinned, Eigen::Index n) {
 }
 
 namespace detail {
-/// fn(ff) with the given terms, and the pinned particles after them when there are any.
-template <class Pot, class Fn, class... Terms>
+/// fn(ff) with the given terms, and the pinned particles after them when there are any
+/// (compiled only for the engines that take them: Pinnable).
+template <bool Pinnable, class Pot, class Fn, class... Terms>
 auto with_terms(const Pot& pot, const Eigen::VectorXd& radii, const Box& box, double skin,
                 const Scene& s, Fn&& fn, const Terms&... terms) {
-  if (!s.pinned.empty()) {
-    using All = Externals<Terms..., Pinned>;
-    ForceField<Pot, All> ff(pot, radii, box, skin, All(terms..., Pinned{&s.pinned}));
-    return fn(ff);
+  if constexpr (Pinnable) {
+    if (!s.pinned.empty()) {
+      using All = Externals<Terms..., Pinned>;
+      ForceField<Pot, All> ff(pot, radii, box, skin, All(terms..., Pinned{&s.pinned}));
+      return fn(ff);
+    }
   }
   if constexpr (sizeof...(Terms) == 0) {
     ForceField ff(pot, radii, box, skin);
@@ -79,15 +82,15 @@ auto with_terms(const Pot& pot, const Eigen::VectorXd& radii, const Box& box, do
 }  // namespace detail
 
 /// fn(ff) with the ForceField of the scene: ForceField<Pot> without external terms, else
-/// with the base, with gravity when g > 0, and with the pinned particles last.
-template <class Pot, class Fn>
+/// with the base, with gravity when g > 0, and (Pinnable) with the pinned particles last.
+template <bool Pinnable = false, class Pot, class Fn>
 auto with_scene(const Pot& pot, const Eigen::VectorXd& radii, const Box& box, double skin,
                 const Scene& s, Fn&& fn) {
-  if (!s.has_base) return detail::with_terms(pot, radii, box, skin, s, fn);
+  if (!s.has_base) return detail::with_terms<Pinnable>(pot, radii, box, skin, s, fn);
   const FlatBase<Pot> base{pot, s.base_z};
   if (s.gravity > 0.0)
-    return detail::with_terms(pot, radii, box, skin, s, fn, Gravity{s.gravity}, base);
-  return detail::with_terms(pot, radii, box, skin, s, fn, base);
+    return detail::with_terms<Pinnable>(pot, radii, box, skin, s, fn, Gravity{s.gravity}, base);
+  return detail::with_terms<Pinnable>(pot, radii, box, skin, s, fn, base);
 }
 
 }  // namespace forcehet::bind
