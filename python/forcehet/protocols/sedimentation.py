@@ -5,7 +5,8 @@ Two starts: the fcc crystal at phi_fcc with a fraction of particles removed at r
 (``sediment``), and random positions deposited from a dilute column (``sediment_amorphous``,
 the study's GA). Both relax by damped MD under gravity until static (forcehet.relax.quench),
 or, with finish="fire" (or "cg", "lbfgs"), by damped MD until the pile has formed and that
-minimiser under gravity after it.
+minimiser under gravity after it, or, with method="fire" (or "cg", "lbfgs"), by that
+minimiser alone from the start.
 
 Gravity is the dimensionless m g d0 / k. Its default 1e-4 keeps overlaps small: in a column
 of L fcc layers along [001] the deepest contacts carry F = L m g / (2 sqrt 2), an overlap
