@@ -187,7 +187,7 @@ def test_a_sedimentation_by_a_minimiser_alone():
 
 
 def test_the_step_bound_covers_the_slow_collapses():
-    # a C12 pile of 1,966 spheres needs up to 1.25e6 damped-MD steps, C9 at N = 32,000 1.29e6
+    # strong piles outlast the old bound of 1e6 steps (docs/performance.md, the paper scale)
     for protocol in (sediment, sediment_amorphous):
         bound = inspect.signature(protocol).parameters["max_steps"].default
         assert bound == SEDIMENT_MAX_STEPS >= 5_000_000, protocol

@@ -53,9 +53,10 @@ DEFAULT_GRAVITY = 1e-4
 SEDIMENT_DAMPING = 0.05
 #: Static test of a sedimented packing: max |F_i| <= ftol <F> (mean contact force).
 SEDIMENT_FTOL = 1e-8
-#: Bound on the relaxation's steps: a strongly diluted crystal's pile collapses in avalanches
-#: that take over 1e6 damped-MD steps at N = 2,000 already (docs/performance.md, "The paper
-#: scale, estimated before it runs"); the run stops as soon as it is static.
+#: Bound on the relaxation's steps, far above what a weakly diluted pile needs: a strongly
+#: diluted crystal's pile collapses in avalanches for much longer, even when small
+#: (docs/performance.md, "The paper scale, estimated before it runs", has the step counts);
+#: the run stops as soon as it is static.
 SEDIMENT_MAX_STEPS = 10_000_000
 #: Default settle_ftol of a finished sedimentation: the damped MD stops at max |F_i| <= 0.1
 #: <F>, while the pile still rearranges, and the minimiser does the rest; a much smaller value
