@@ -25,6 +25,9 @@ def on_term(signum, frame):
     raise Terminated("SIGTERM")
 
 signal.signal(signal.SIGTERM, on_term)
+# Ctrl-C as in a terminal: a shell that starts the tests in the background without job
+# control leaves SIGINT ignored, and Python then keeps it ignored in this child.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 rng = np.random.default_rng(0)
 n = 4000
 radii = np.full(n, 0.5)
