@@ -14,6 +14,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -42,64 +43,173 @@ struct LbfgsParams {
 
 namespace detail {
 
-/// a . b over N x 3 arrays, blocked over particles (threads.hpp).
-inline double dot(const Positions& a, const Positions& b) {
-  return vec::dot(a.data(), b.data(), a.rows());
+/// One block [k, stop) of components of d <- (src + c y) scale, src being f (FromF) or d
+/// itself, returning w . (new d) in vec::dot's pattern: the update and the next dot product
+/// of the two-loop recursion in one pass. Restrict-qualified so that the loop vectorises.
+template <bool FromF, bool Scaled>
+double update_dot_block(double* __restrict d, const double* __restrict f, double c,
+                        const double* __restrict y, double scale, const double* __restrict w,
+                        long k, long stop) {
+  auto update = [&](long i) {
+    double v = (FromF ? f[i] : d[i]) + c * y[i];
+    if constexpr (Scaled) v *= scale;
+    d[i] = v;
+    return w[i] * v;
+  };
+  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  for (; k + 3 < stop; k += 4) {
+    s0 += update(k);
+    s1 += update(k + 1);
+    s2 += update(k + 2);
+    s3 += update(k + 3);
+  }
+  for (; k < stop; ++k) s0 += update(k);
+  return (s0 + s1) + (s2 + s3);
 }
 
-/// a <- a + c b, elementwise over N x 3 arrays.
-inline void add_scaled(Positions& a, double c, const Positions& b) {
-  double* ap = a.data();
-  const double* bp = b.data();
-  vec::each(a.rows(), [&](long k) { ap[k] += c * bp[k]; });
+/// update_dot_block over the blocks of n particles (N x 3 arrays), summed in block order.
+template <bool FromF, bool Scaled = false>
+double update_dot(double* d, const double* f, double c, const double* y, const double* w, long n,
+                  double scale = 1.0) {
+  return reduce_blocks(
+      n, 0.0,
+      [&](long begin, long end) {
+        return update_dot_block<FromF, Scaled>(d, f, c, y, scale, w, 3 * begin, 3 * end);
+      },
+      [](double u, double v) { return u + v; });
 }
 
-/// Ring buffer of (s, y, 1 / s.y) with the two-loop recursion d = H f (f = -gradient).
+/// One block of x0 <- x, x <- x + d: the first, full step of the line search.
+inline void copy_and_step(double* __restrict x, double* __restrict x0, const double* __restrict d,
+                          long k, long stop) {
+  for (; k < stop; ++k) {
+    const double v = x[k];
+    x0[k] = v;
+    x[k] = v + d[k];  // x0 + a d with a = 1
+  }
+}
+
+/// One block of the new pair s <- a d, y <- f - f_new, returning (s . y, y . y) in vec::dot's
+/// pattern.
+inline std::array<double, 2> new_pair_block(double* __restrict s, double* __restrict y, double a,
+                                            const double* __restrict d, const double* __restrict f,
+                                            const double* __restrict f_new, long k, long stop) {
+  double sy[4] = {0.0, 0.0, 0.0, 0.0}, yy[4] = {0.0, 0.0, 0.0, 0.0};
+  auto write = [&](long i, int l) {
+    const double si = a * d[i], yi = f[i] - f_new[i];  // y: g_new - g_old = -(f_new - f)
+    s[i] = si;
+    y[i] = yi;
+    sy[l] += si * yi;
+    yy[l] += yi * yi;
+  };
+  for (; k + 3 < stop; k += 4)
+    for (int l = 0; l < 4; ++l) write(k + l, l);
+  for (; k < stop; ++k) write(k, 0);
+  return {(sy[0] + sy[1]) + (sy[2] + sy[3]), (yy[0] + yy[1]) + (yy[2] + yy[3])};
+}
+
+/// Ring buffer of (s, y, 1 / s.y, y.y) with the two-loop recursion d = H f (f = -gradient).
+///
+/// Each loop of the recursion is a dot product followed by an update of d; here every
+/// update shares its pass over memory with the next loop's dot product (vec::sums), so a
+/// direction from m pairs reads the arrays in 2 m + 1 passes instead of 4 m + 3, with the
+/// same sums in the same order as the loops one after the other. A new pair is written in
+/// place into a spare slot, so that a pair refused for its curvature leaves the memory as it
+/// was.
 class LbfgsMemory {
  public:
   LbfgsMemory(long m, int n)
-      : s_(m, Positions(n, 3)), y_(m, Positions(n, 3)), rho_(m, 0.0), alpha_(m, 0.0) {}
+      : s_(m + 1, Positions(n, 3)),
+        y_(m + 1, Positions(n, 3)),
+        rho_(m + 1, 0.0),
+        yy_(m + 1, 0.0),
+        alpha_(m + 1, 0.0),
+        capacity_(m),
+        spare_(m) {
+    order_.reserve(m);
+  }
 
-  void clear() { size_ = 0; }
-  long size() const { return size_; }
+  void clear() { order_.clear(); }
+  long size() const { return static_cast<long>(order_.size()); }
 
-  /// Store a pair if its curvature s.y is positive (returns false and stores nothing if not).
-  bool push(const Positions& s, const Positions& y) {
-    const double sy = dot(s, y);
+  /// The arrays the next pair is written into (N x 3 each), then offered with push_spare.
+  Positions& spare_s() { return s_[spare_]; }
+  Positions& spare_y() { return y_[spare_]; }
+
+  /// Keeps the spare pair, whose s.y and y.y the caller summed while writing it, if its
+  /// curvature s.y is positive (returns false and keeps nothing if not); the oldest pair
+  /// makes room when the memory is full.
+  bool push_spare(double sy, double yy) {
     if (!(sy > 0.0) || !std::isfinite(sy)) return false;
-    const long m = static_cast<long>(s_.size());
-    head_ = (head_ + 1) % m;
-    s_[head_] = s;
-    y_[head_] = y;
-    rho_[head_] = 1.0 / sy;
-    size_ = std::min(size_ + 1, m);
+    rho_[spare_] = 1.0 / sy;
+    yy_[spare_] = yy;
+    const long freed = size() == capacity_ ? order_.back() : -1;
+    if (freed >= 0) order_.pop_back();
+    order_.insert(order_.begin(), spare_);
+    spare_ = freed >= 0 ? freed : unused_slot();
     return true;
   }
 
-  /// d = H_k f by the two-loop recursion (f the force, i.e. minus the gradient).
-  void direction(const Positions& f, Positions& d) {
-    const long m = static_cast<long>(s_.size());
-    d = f;
-    for (long q = 0; q < size_; ++q) {  // newest to oldest
-      const long idx = (head_ - q + m) % m;
-      alpha_[idx] = rho_[idx] * dot(s_[idx], d);
-      add_scaled(d, -alpha_[idx], y_[idx]);
-    }
-    const double gamma = 1.0 / (rho_[head_] * dot(y_[head_], y_[head_]));
+  /// d = H_k f by the two-loop recursion (f the force, i.e. minus the gradient); returns
+  /// f . d. Needs size() >= 1.
+  double direction(const Positions& f, Positions& d) {
+    const long n = f.rows();
+    const long m = size();
+    const double* fp = f.data();
     double* dp = d.data();
-    vec::each(d.rows(), [&](long k) { dp[k] *= gamma; });
-    for (long q = size_ - 1; q >= 0; --q) {  // oldest to newest
-      const long idx = (head_ - q + m) % m;
-      const double beta = rho_[idx] * dot(y_[idx], d);
-      add_scaled(d, alpha_[idx] - beta, s_[idx]);
+    // First loop, newest to oldest: alpha_q = rho_q s_q . d, then d -= alpha_q y_q (d = f
+    // before the first update); the last update also scales d by gamma = s.y / y.y of the
+    // newest pair, and each pass sums the next loop's dot product.
+    const long newest = order_.front();
+    const double gamma = 1.0 / (rho_[newest] * yy_[newest]);
+    alpha_[newest] = rho_[newest] * vec::dot(s_[newest].data(), fp, n);
+    double beta = 0.0;
+    for (long q = 0; q < m; ++q) {
+      const long idx = order_[q];
+      const double c = -alpha_[idx];
+      const double* yq = y_[idx].data();
+      if (q + 1 < m) {
+        const long next = order_[q + 1];
+        const double* sn = s_[next].data();
+        alpha_[next] = rho_[next] * (q == 0 ? update_dot<true>(dp, fp, c, yq, sn, n)
+                                            : update_dot<false>(dp, nullptr, c, yq, sn, n));
+      } else {
+        // Second loop, oldest to newest, starts with beta = rho y . d of the oldest pair.
+        const double* yo = y_[idx].data();
+        beta = rho_[idx] * (q == 0 ? update_dot<true, true>(dp, fp, c, yq, yo, n, gamma)
+                                   : update_dot<false, true>(dp, nullptr, c, yq, yo, n, gamma));
+      }
     }
+    // Second loop: d += (alpha_q - beta_q) s_q, each pass summing the next pair's y . d, and
+    // the last one f . d.
+    double fd = 0.0;
+    for (long q = m - 1; q >= 0; --q) {
+      const long idx = order_[q];
+      const double c = alpha_[idx] - beta;
+      const double* sq = s_[idx].data();
+      if (q > 0) {
+        const long next = order_[q - 1];
+        const double* yn = y_[next].data();
+        beta = rho_[next] * update_dot<false>(dp, nullptr, c, sq, yn, n);
+      } else {
+        fd = update_dot<false>(dp, nullptr, c, sq, fp, n);
+      }
+    }
+    return fd;
   }
 
  private:
+  long unused_slot() const {
+    for (long slot = 0; slot <= capacity_; ++slot)
+      if (std::find(order_.begin(), order_.end(), slot) == order_.end()) return slot;
+    return capacity_;  // not reached: m + 1 slots hold at most m pairs
+  }
+
   std::vector<Positions> s_, y_;
-  std::vector<double> rho_, alpha_;
-  long head_ = -1;  // index of the newest pair
-  long size_ = 0;
+  std::vector<double> rho_, yy_, alpha_;
+  std::vector<long> order_;  // slots of the stored pairs, newest first
+  long capacity_;
+  long spare_;  // the slot the next pair is written into
 };
 
 }  // namespace detail
@@ -115,8 +225,6 @@ class LbfgsMethod {
     f_new_.resize(n, 3);
     d_.resize(n, 3);
     x0_.resize(n, 3);
-    s_.resize(n, 3);
-    y_.resize(n, 3);
     initial_step_ = lp.initial_step / ff.potential().k;
   }
 
@@ -127,8 +235,7 @@ class LbfgsMethod {
 
   StepOutcome step(MinimizerState& s) {
     if (memory_.size() > 0) {
-      memory_.direction(f_, d_);
-      if (detail::dot(f_, d_) <= 0.0) {  // not a descent direction: forget and restart
+      if (memory_.direction(f_, d_) <= 0.0) {  // not a descent direction: forget and restart
         memory_.clear();
       }
     }
@@ -144,18 +251,21 @@ class LbfgsMethod {
       const double c = lp_.max_move / dmax;
       vec::each(n, [&](long k) { dp[k] *= c; });
     }
-    vec::each(n, [&](long k) { x0p[k] = xp[k]; });
+    // x0 <- x and x <- x + d in one pass.
+    for_blocks(n, threads_for(n), [&](long, long begin, long end) {
+      detail::copy_and_step(xp, x0p, dp, 3 * begin, 3 * end);
+    });
     const double e_old = s.ev.energy;
     // Energy round-off: each overlap carries ~eps * (coordinate scale) of error, so E carries
     // up to sum_c F_c * that; near convergence real decreases are smaller than it.
-    const double scale = std::max(ff_.box().length.maxCoeff(), x_.cwiseAbs().maxCoeff());
+    const double scale = std::max(ff_.box().length.maxCoeff(), x0_.cwiseAbs().maxCoeff());
     const double slack = lp_.energy_slack * std::abs(e_old) +
                          4.0 * std::numeric_limits<double>::epsilon() * scale * s.ev.force_sum;
     Evaluation trial;
     bool accepted = false;
     double a = 1.0;
     for (long b = 0; b <= lp_.max_backtracks; ++b) {
-      vec::each(n, [&](long k) { xp[k] = x0p[k] + a * dp[k]; });
+      if (b > 0) vec::each(n, [&](long k) { xp[k] = x0p[k] + a * dp[k]; });
       trial = ff_.compute(x_, f_new_);
       if (std::isfinite(trial.energy) && trial.energy <= e_old + slack) {
         accepted = true;
@@ -169,14 +279,20 @@ class LbfgsMethod {
       s.ev = ff_.compute(x_, f_);
       return StepOutcome{true, true, "stalled"};
     }
-    double* sp = s_.data();
-    double* yp = y_.data();
+    // The new pair written straight into the memory's spare slot, with s.y and y.y summed
+    // in the same pass.
+    double* sp = memory_.spare_s().data();
+    double* yp = memory_.spare_y().data();
     const double* fnp = f_new_.data();
-    vec::each(n, [&](long k) {
-      sp[k] = a * dp[k];
-      yp[k] = fp[k] - fnp[k];  // gradient change g_new - g_old = -(f_new - f)
-    });
-    memory_.push(s_, y_);
+    const std::array<double, 2> sy_yy = reduce_blocks(
+        n, std::array<double, 2>{0.0, 0.0},
+        [&](long begin, long end) {
+          return detail::new_pair_block(sp, yp, a, dp, fp, fnp, 3 * begin, 3 * end);
+        },
+        [](std::array<double, 2> u, const std::array<double, 2>& v) {
+          return std::array<double, 2>{u[0] + v[0], u[1] + v[1]};
+        });
+    memory_.push_spare(sy_yy[0], sy_yy[1]);
     f_.swap(f_new_);
     s.ev = trial;
     s.fmax = max_force(f_);
@@ -192,7 +308,7 @@ class LbfgsMethod {
   PositionsRef x_;
   const LbfgsParams& lp_;
   detail::LbfgsMemory memory_;
-  Positions f_, f_new_, d_, x0_, s_, y_;
+  Positions f_, f_new_, d_, x0_;
   double initial_step_;  // LbfgsParams::initial_step in units of this scene
 };
 

@@ -95,36 +95,36 @@ T reduce_blocks(long n, T init, Partial&& partial, Add&& add) {
 /// Sums over N x 3 row-major arrays (3 n doubles), blocked by particle as above.
 namespace vec {
 
-/// a . b; each block sums in four interleaved partial sums (a fixed pattern).
-inline double dot(const double* a, const double* b, long n) {
+/// The sum over the 3 n components k of term(k): each block sums in four interleaved partial
+/// sums (a fixed pattern), the blocks in block order.
+template <class Term>
+double sum(long n, Term&& term) {
   return reduce_blocks(
       n, 0.0,
       [&](long begin, long end) {
-        double s[4] = {0.0, 0.0, 0.0, 0.0};
+        double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
         long k = 3 * begin;
         const long stop = 3 * end;
-        for (; k + 3 < stop; k += 4)
-          for (int l = 0; l < 4; ++l) s[l] += a[k + l] * b[k + l];
-        for (; k < stop; ++k) s[0] += a[k] * b[k];
-        return (s[0] + s[1]) + (s[2] + s[3]);
+        for (; k + 3 < stop; k += 4) {
+          s0 += term(k);
+          s1 += term(k + 1);
+          s2 += term(k + 2);
+          s3 += term(k + 3);
+        }
+        for (; k < stop; ++k) s0 += term(k);
+        return (s0 + s1) + (s2 + s3);
       },
       [](double x, double y) { return x + y; });
 }
 
+/// a . b.
+inline double dot(const double* a, const double* b, long n) {
+  return sum(n, [&](long k) { return a[k] * b[k]; });
+}
+
 /// a . (a - b), the numerator of the Polak-Ribiere beta.
 inline double dot_diff(const double* a, const double* b, long n) {
-  return reduce_blocks(
-      n, 0.0,
-      [&](long begin, long end) {
-        double s[4] = {0.0, 0.0, 0.0, 0.0};
-        long k = 3 * begin;
-        const long stop = 3 * end;
-        for (; k + 3 < stop; k += 4)
-          for (int l = 0; l < 4; ++l) s[l] += a[k + l] * (a[k + l] - b[k + l]);
-        for (; k < stop; ++k) s[0] += a[k] * (a[k] - b[k]);
-        return (s[0] + s[1]) + (s[2] + s[3]);
-      },
-      [](double x, double y) { return x + y; });
+  return sum(n, [&](long k) { return a[k] * (a[k] - b[k]); });
 }
 
 /// max_i |a_i| over the rows a_i; NaN when any component is NaN.
