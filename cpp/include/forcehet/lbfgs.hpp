@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "forcehet/minimize.hpp"
+#include "forcehet/vector_passes.hpp"
 
 namespace forcehet {
 
@@ -42,71 +43,6 @@ struct LbfgsParams {
 };
 
 namespace detail {
-
-/// One block [k, stop) of components of d <- (src + c y) scale, src being f (FromF) or d
-/// itself, returning w . (new d) in vec::dot's pattern: the update and the next dot product
-/// of the two-loop recursion in one pass. Restrict-qualified so that the loop vectorises.
-template <bool FromF, bool Scaled>
-double update_dot_block(double* __restrict d, const double* __restrict f, double c,
-                        const double* __restrict y, double scale, const double* __restrict w,
-                        long k, long stop) {
-  auto update = [&](long i) {
-    double v = (FromF ? f[i] : d[i]) + c * y[i];
-    if constexpr (Scaled) v *= scale;
-    d[i] = v;
-    return w[i] * v;
-  };
-  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-  for (; k + 3 < stop; k += 4) {
-    s0 += update(k);
-    s1 += update(k + 1);
-    s2 += update(k + 2);
-    s3 += update(k + 3);
-  }
-  for (; k < stop; ++k) s0 += update(k);
-  return (s0 + s1) + (s2 + s3);
-}
-
-/// update_dot_block over the blocks of n particles (N x 3 arrays), summed in block order.
-template <bool FromF, bool Scaled = false>
-double update_dot(double* d, const double* f, double c, const double* y, const double* w, long n,
-                  double scale = 1.0) {
-  return reduce_blocks(
-      n, 0.0,
-      [&](long begin, long end) {
-        return update_dot_block<FromF, Scaled>(d, f, c, y, scale, w, 3 * begin, 3 * end);
-      },
-      [](double u, double v) { return u + v; });
-}
-
-/// One block of x0 <- x, x <- x + d: the first, full step of the line search.
-inline void copy_and_step(double* __restrict x, double* __restrict x0, const double* __restrict d,
-                          long k, long stop) {
-  for (; k < stop; ++k) {
-    const double v = x[k];
-    x0[k] = v;
-    x[k] = v + d[k];  // x0 + a d with a = 1
-  }
-}
-
-/// One block of the new pair s <- a d, y <- f - f_new, returning (s . y, y . y) in vec::dot's
-/// pattern.
-inline std::array<double, 2> new_pair_block(double* __restrict s, double* __restrict y, double a,
-                                            const double* __restrict d, const double* __restrict f,
-                                            const double* __restrict f_new, long k, long stop) {
-  double sy[4] = {0.0, 0.0, 0.0, 0.0}, yy[4] = {0.0, 0.0, 0.0, 0.0};
-  auto write = [&](long i, int l) {
-    const double si = a * d[i], yi = f[i] - f_new[i];  // y: g_new - g_old = -(f_new - f)
-    s[i] = si;
-    y[i] = yi;
-    sy[l] += si * yi;
-    yy[l] += yi * yi;
-  };
-  for (; k + 3 < stop; k += 4)
-    for (int l = 0; l < 4; ++l) write(k + l, l);
-  for (; k < stop; ++k) write(k, 0);
-  return {(sy[0] + sy[1]) + (sy[2] + sy[3]), (yy[0] + yy[1]) + (yy[2] + yy[3])};
-}
 
 /// Ring buffer of (s, y, 1 / s.y, y.y) with the two-loop recursion d = H f (f = -gradient).
 ///
@@ -171,13 +107,14 @@ class LbfgsMemory {
       if (q + 1 < m) {
         const long next = order_[q + 1];
         const double* sn = s_[next].data();
-        alpha_[next] = rho_[next] * (q == 0 ? update_dot<true>(dp, fp, c, yq, sn, n)
-                                            : update_dot<false>(dp, nullptr, c, yq, sn, n));
+        alpha_[next] = rho_[next] * (q == 0 ? vec::update_dot<true>(dp, fp, c, yq, sn, n)
+                                            : vec::update_dot<false>(dp, nullptr, c, yq, sn, n));
       } else {
         // Second loop, oldest to newest, starts with beta = rho y . d of the oldest pair.
         const double* yo = y_[idx].data();
-        beta = rho_[idx] * (q == 0 ? update_dot<true, true>(dp, fp, c, yq, yo, n, gamma)
-                                   : update_dot<false, true>(dp, nullptr, c, yq, yo, n, gamma));
+        beta =
+            rho_[idx] * (q == 0 ? vec::update_dot<true, true>(dp, fp, c, yq, yo, n, gamma)
+                                : vec::update_dot<false, true>(dp, nullptr, c, yq, yo, n, gamma));
       }
     }
     // Second loop: d += (alpha_q - beta_q) s_q, each pass summing the next pair's y . d, and
@@ -190,9 +127,9 @@ class LbfgsMemory {
       if (q > 0) {
         const long next = order_[q - 1];
         const double* yn = y_[next].data();
-        beta = rho_[next] * update_dot<false>(dp, nullptr, c, sq, yn, n);
+        beta = rho_[next] * vec::update_dot<false>(dp, nullptr, c, sq, yn, n);
       } else {
-        fd = update_dot<false>(dp, nullptr, c, sq, fp, n);
+        fd = vec::update_dot<false>(dp, nullptr, c, sq, fp, n);
       }
     }
     return fd;
@@ -251,10 +188,7 @@ class LbfgsMethod {
       const double c = lp_.max_move / dmax;
       vec::each(n, [&](long k) { dp[k] *= c; });
     }
-    // x0 <- x and x <- x + d in one pass.
-    for_blocks(n, threads_for(n), [&](long, long begin, long end) {
-      detail::copy_and_step(xp, x0p, dp, 3 * begin, 3 * end);
-    });
+    vec::copy_and_step(xp, x0p, dp, 1.0, n);  // x0 <- x, x <- x0 + d in one pass
     const double e_old = s.ev.energy;
     // Energy round-off: each overlap carries ~eps * (coordinate scale) of error, so E carries
     // up to sum_c F_c * that; near convergence real decreases are smaller than it.
@@ -284,14 +218,7 @@ class LbfgsMethod {
     double* sp = memory_.spare_s().data();
     double* yp = memory_.spare_y().data();
     const double* fnp = f_new_.data();
-    const std::array<double, 2> sy_yy = reduce_blocks(
-        n, std::array<double, 2>{0.0, 0.0},
-        [&](long begin, long end) {
-          return detail::new_pair_block(sp, yp, a, dp, fp, fnp, 3 * begin, 3 * end);
-        },
-        [](std::array<double, 2> u, const std::array<double, 2>& v) {
-          return std::array<double, 2>{u[0] + v[0], u[1] + v[1]};
-        });
+    const std::array<double, 2> sy_yy = vec::new_pair(sp, yp, a, dp, fp, fnp, n);
     memory_.push_spare(sy_yy[0], sy_yy[1]);
     f_.swap(f_new_);
     s.ev = trial;

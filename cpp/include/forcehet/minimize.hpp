@@ -7,6 +7,7 @@
 // at phi = 0.742 and a hair above jamming. An absolute force_tol, when > 0, replaces it.
 #pragma once
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <functional>
@@ -18,6 +19,7 @@
 #include "forcehet/forces.hpp"
 #include "forcehet/lanes.hpp"
 #include "forcehet/threads.hpp"
+#include "forcehet/vector_passes.hpp"
 #include "forcehet/workspace.hpp"
 
 namespace forcehet {
@@ -525,14 +527,16 @@ class CgMethod {
     double* xp = x_.data();
     double* x0p = x0_.data();
     // The new direction from the forces of the previous step (on the first, d = F).
+    double g0;  // -dE/dalpha at alpha = 0
     if (s.step > 1) {
-      const double beta_pr = vec::dot_diff(fp, fop, n_) / vec::dot(fop, fop, n_);
-      double beta = std::max(0.0, beta_pr);
+      const std::array<double, 2> pr = vec::polak_ribiere_sums(fp, fop, n_);
+      double beta = std::max(0.0, pr[0] / pr[1]);
       if (cp_.restart_every > 0 && (s.step - 1) % cp_.restart_every == 0) beta = 0.0;
-      vec::each(n_, [&](long k) { dp[k] = fp[k] + beta * dp[k]; });
+      g0 = vec::mix_dot(dp, fp, beta, n_);  // d <- F + beta d, and F . d
+    } else {
+      g0 = vec::dot(fp, dp, n_);
     }
-    double g0 = vec::dot(fp, dp, n_);  // -dE/dalpha at alpha = 0
-    if (g0 <= 0.0) {                   // not a descent direction: restart along the force
+    if (g0 <= 0.0) {  // not a descent direction: restart along the force
       vec::each(n_, [&](long k) { dp[k] = fp[k]; });
       g0 = vec::dot(fp, fp, n_);
     }
@@ -543,7 +547,6 @@ class CgMethod {
     // energy and <F> are summed on detail::totals_step iterations, at a candidate minimum (to
     // confirm the relative test with a fresh <F>) and always when the energy test (etol > 0)
     // needs consecutive energies.
-    vec::each(n_, [&](long k) { x0p[k] = xp[k]; });
     double a_prev = 0.0, g_prev = g0;
     double a = std::min(alpha_guess_, cp_.max_move / dmax);
     // The bracket of the zero seen so far: g(lo) > 0 (lo = 0 to start), g(hi) < 0 (hi = inf
@@ -560,7 +563,11 @@ class CgMethod {
       vec::each(n_, [&](long k) { xp[k] = x0p[k] + alpha * dp[k]; });
     };
     for (long it = 0; it < cp_.line_max; ++it) {
-      move_to(a);
+      if (it == 0) {
+        vec::copy_and_step(xp, x0p, dp, a, n_);  // x0 <- x and the first move in one pass
+      } else {
+        move_to(a);
+      }
       evaluate();
       const double g = vec::dot(ftrial_.data(), dp, n_);
       if (std::abs(g) <= cp_.line_tol * g0) break;

@@ -95,25 +95,28 @@ T reduce_blocks(long n, T init, Partial&& partial, Add&& add) {
 /// Sums over N x 3 row-major arrays (3 n doubles), blocked by particle as above.
 namespace vec {
 
-/// The sum over the 3 n components k of term(k): each block sums in four interleaved partial
-/// sums (a fixed pattern), the blocks in block order.
+/// The sum of term(k) over the components k in [k, stop) in four interleaved partial sums (a
+/// fixed pattern), term called once per k in increasing k: every blocked sum below and in
+/// vector_passes.hpp sums this way.
+template <class Term>
+double lane_sum(long k, long stop, Term&& term) {
+  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  for (; k + 3 < stop; k += 4) {
+    s0 += term(k);
+    s1 += term(k + 1);
+    s2 += term(k + 2);
+    s3 += term(k + 3);
+  }
+  for (; k < stop; ++k) s0 += term(k);
+  return (s0 + s1) + (s2 + s3);
+}
+
+/// The sum over the 3 n components k of term(k): lane_sum per block, the blocks in block
+/// order.
 template <class Term>
 double sum(long n, Term&& term) {
   return reduce_blocks(
-      n, 0.0,
-      [&](long begin, long end) {
-        double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-        long k = 3 * begin;
-        const long stop = 3 * end;
-        for (; k + 3 < stop; k += 4) {
-          s0 += term(k);
-          s1 += term(k + 1);
-          s2 += term(k + 2);
-          s3 += term(k + 3);
-        }
-        for (; k < stop; ++k) s0 += term(k);
-        return (s0 + s1) + (s2 + s3);
-      },
+      n, 0.0, [&](long begin, long end) { return lane_sum(3 * begin, 3 * end, term); },
       [](double x, double y) { return x + y; });
 }
 
