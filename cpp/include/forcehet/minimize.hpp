@@ -7,7 +7,6 @@
 // at phi = 0.742 and a hair above jamming. An absolute force_tol, when > 0, replaces it.
 #pragma once
 
-#include <array>
 #include <chrono>
 #include <cmath>
 #include <functional>
@@ -529,8 +528,8 @@ class CgMethod {
     // The new direction from the forces of the previous step (on the first, d = F).
     double g0;  // -dE/dalpha at alpha = 0
     if (s.step > 1) {
-      const std::array<double, 2> pr = vec::polak_ribiere_sums(fp, fop, n_);
-      double beta = std::max(0.0, pr[0] / pr[1]);
+      const double beta_pr = vec::dot_diff(fp, fop, n_) / vec::dot(fop, fop, n_);
+      double beta = std::max(0.0, beta_pr);
       if (cp_.restart_every > 0 && (s.step - 1) % cp_.restart_every == 0) beta = 0.0;
       g0 = vec::mix_dot(dp, fp, beta, n_);  // d <- F + beta d, and F . d
     } else {

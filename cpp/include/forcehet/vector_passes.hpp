@@ -18,18 +18,19 @@ namespace vec {
 
 /// One block [k, stop) of components of d <- (src + c y) scale, src being f (FromF) or d
 /// itself, returning w . (new d) in vec::dot's pattern: the update and the next dot product
-/// of the two-loop recursion in one pass. Restrict-qualified so that the loop vectorises.
+/// of the two-loop recursion. The block is updated first and then summed while it is still
+/// in the core's first-level cache (a block of kBlock particles is 24 kB an array), so memory
+/// is read once; two simple loops vectorise where one loop with both did not.
 template <bool FromF, bool Scaled>
 double update_dot_block(double* __restrict d, const double* __restrict f, double c,
                         const double* __restrict y, double scale, const double* __restrict w,
                         long k, long stop) {
-  auto update = [&](long i) {
+  for (long i = k; i < stop; ++i) {
     double v = (FromF ? f[i] : d[i]) + c * y[i];
     if constexpr (Scaled) v *= scale;
     d[i] = v;
-    return w[i] * v;
-  };
-  return lane_sum(k, stop, update);
+  }
+  return lane_sum(k, stop, [&](long i) { return w[i] * d[i]; });
 }
 
 /// update_dot_block over the blocks of n particles (N x 3 arrays), summed in block order.
@@ -54,49 +55,24 @@ inline void copy_and_step_block(double* __restrict x, double* __restrict x0,
   }
 }
 
-/// One block of the new pair s <- a d, y <- f - f_new, returning (s . y, y . y) in vec::dot's
-/// pattern.
+/// One block of s <- a d, y <- f - f_new (g_new - g_old = -(f_new - f)), returning
+/// (s . y, y . y), summed from the cache as in update_dot_block.
 inline std::array<double, 2> new_pair_block(double* __restrict s, double* __restrict y, double a,
                                             const double* __restrict d, const double* __restrict f,
                                             const double* __restrict f_new, long k, long stop) {
-  double sy[4] = {0.0, 0.0, 0.0, 0.0}, yy[4] = {0.0, 0.0, 0.0, 0.0};
-  auto write = [&](long i, int l) {
-    const double si = a * d[i], yi = f[i] - f_new[i];  // y: g_new - g_old = -(f_new - f)
-    s[i] = si;
-    y[i] = yi;
-    sy[l] += si * yi;
-    yy[l] += yi * yi;
-  };
-  for (; k + 3 < stop; k += 4)
-    for (int l = 0; l < 4; ++l) write(k + l, l);
-  for (; k < stop; ++k) write(k, 0);
-  return {(sy[0] + sy[1]) + (sy[2] + sy[3]), (yy[0] + yy[1]) + (yy[2] + yy[3])};
+  for (long i = k; i < stop; ++i) {
+    s[i] = a * d[i];
+    y[i] = f[i] - f_new[i];
+  }
+  return {lane_sum(k, stop, [&](long i) { return s[i] * y[i]; }),
+          lane_sum(k, stop, [&](long i) { return y[i] * y[i]; })};
 }
 
-/// One block of d <- f + beta d, returning f . (new d).
+/// One block of d <- f + beta d, returning f . (new d), as update_dot_block.
 inline double mix_dot_block(double* __restrict d, const double* __restrict f, double beta, long k,
                             long stop) {
-  auto update = [&](long i) {
-    d[i] = f[i] + beta * d[i];
-    return f[i] * d[i];
-  };
-  return lane_sum(k, stop, update);
-}
-
-/// One block of (f . (f - g), g . g).
-inline std::array<double, 2> polak_ribiere_block(const double* __restrict f,
-                                                 const double* __restrict g, long k, long stop) {
-  double num[4] = {0.0, 0.0, 0.0, 0.0}, den[4] = {0.0, 0.0, 0.0, 0.0};
-  for (; k + 3 < stop; k += 4)
-    for (int l = 0; l < 4; ++l) {
-      num[l] += f[k + l] * (f[k + l] - g[k + l]);
-      den[l] += g[k + l] * g[k + l];
-    }
-  for (; k < stop; ++k) {
-    num[0] += f[k] * (f[k] - g[k]);
-    den[0] += g[k] * g[k];
-  }
-  return {(num[0] + num[1]) + (num[2] + num[3]), (den[0] + den[1]) + (den[2] + den[3])};
+  for (long i = k; i < stop; ++i) d[i] = f[i] + beta * d[i];
+  return lane_sum(k, stop, [&](long i) { return f[i] * d[i]; });
 }
 
 /// d <- f + beta d, returning f . (new d): the conjugate-gradient direction and its slope.
@@ -104,16 +80,6 @@ inline double mix_dot(double* d, const double* f, double beta, long n) {
   return reduce_blocks(
       n, 0.0, [&](long begin, long end) { return mix_dot_block(d, f, beta, 3 * begin, 3 * end); },
       [](double u, double v) { return u + v; });
-}
-
-/// (f . (f - g), g . g) in one pass: the Polak-Ribiere beta's numerator and denominator.
-inline std::array<double, 2> polak_ribiere_sums(const double* f, const double* g, long n) {
-  return reduce_blocks(
-      n, std::array<double, 2>{0.0, 0.0},
-      [&](long begin, long end) { return polak_ribiere_block(f, g, 3 * begin, 3 * end); },
-      [](std::array<double, 2> u, const std::array<double, 2>& v) {
-        return std::array<double, 2>{u[0] + v[0], u[1] + v[1]};
-      });
 }
 
 /// s <- a d, y <- f - f_new, returning (s . y, y . y): a new L-BFGS pair as it is written.
