@@ -624,7 +624,9 @@ def check_radial_distribution(p, r_max, nbins, keep):
 def test_core_pending_fix_radial_distribution_in_a_child_process():
     # The core's pair histogram segfaults on some packings today (the last CASE line of a
     # failure is the input); the examples run in a child so that the suite reports it.
-    code = "import test_fuzz_api as t; t.check_radial_distribution()"
+    # conftest first: it loads the suite's Hypothesis profile (fixed examples, no deadline),
+    # which a bare child process would not.
+    code = "import conftest, test_fuzz_api as t; t.check_radial_distribution()"
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([PYTHON_DIR, os.path.dirname(__file__)]))
     proc = subprocess.run(
         [sys.executable, "-c", code],
