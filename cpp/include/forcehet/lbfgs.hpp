@@ -47,9 +47,9 @@ namespace detail {
 /// Ring buffer of (s, y, 1 / s.y, y.y) with the two-loop recursion d = H f (f = -gradient).
 ///
 /// Each loop of the recursion is a dot product followed by an update of d; here every
-/// update shares its pass over memory with the next loop's dot product (vec::sums), so a
-/// direction from m pairs reads the arrays in 2 m + 1 passes instead of 4 m + 3, with the
-/// same sums in the same order as the loops one after the other. A new pair is written in
+/// update shares its pass over memory with the next loop's dot product (vector_passes.hpp),
+/// so a direction from m pairs reads the arrays in 2 m + 1 passes instead of 4 m + 3, with
+/// the same sums in the same order as the loops one after the other. A new pair is written in
 /// place into a spare slot, so that a pair refused for its curvature leaves the memory as it
 /// was.
 class LbfgsMemory {
