@@ -392,7 +392,9 @@ def test_sigkill_at_random_moments(tmp_path, mode, rounds):
         time.sleep(rng.uniform(0.0, 0.15))
         proc.send_signal(signal.SIGKILL)
         proc.wait()
-        said = proc.stdout.read().split("\n")
+        # Complete lines only: the kill can cut the writer's output anywhere, even inside a
+        # line ("start" without its number), and the text after the last newline is that cut.
+        said = proc.stdout.read().split("\n")[:-1]
         proc.stdout.close()
         # killed inside a write: the last thing the writer said is that it began one
         inside_a_write += [line for line in said if line][-1:] == [f"start {n_keys_of(said)}"]
