@@ -164,7 +164,7 @@ def test_quench_not_static_warns():
     p = c2_start(3)
     with pytest.warns(fh.ConvergenceWarning):
         r = fh.minimize(p, method="md", max_steps=5)
-    assert not r.converged and r.stopped_by == "steps"
+    assert not r.converged and r.stopped_by == "max_steps"  # the minimisers' word for it
 
 
 def test_langevin_temperature_and_seed():

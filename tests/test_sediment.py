@@ -155,7 +155,7 @@ def test_a_sedimentation_finished_by_a_minimiser():
     assert md.details["finish_steps"] == 0
     assert fin.base_force == pytest.approx(fin.packing.n * G, rel=1e-6)
     assert fin.phi_bulk == pytest.approx(md.phi_bulk, abs=0.01)
-    with pytest.warns(fh.ConvergenceWarning, match="md stopped by steps"):
+    with pytest.warns(fh.ConvergenceWarning, match="md stopped by max_steps"):
         short = sediment(
             (3, 3, 6), label="C6", gravity=G, seed=1, window=(1.0, 1.0), finish="fire", max_steps=50
         )

@@ -306,8 +306,8 @@ def quench(
 
     Returns:
         MinimizeResult with method "md", stopped_by "static" when converged (else
-        "steps" or "interrupted", with a ConvergenceWarning); extra holds damping, dt,
-        kinetic energy, gravity and base_z.
+        "max_steps" or "interrupted", as the minimisers say it, with a ConvergenceWarning);
+        extra holds damping, dt, kinetic energy, gravity and base_z.
     """
     if unknown:
         raise ValueError(f"unknown options for method 'md': {sorted(unknown)}")
@@ -331,6 +331,8 @@ def quench(
         raise ValueError("max_steps must be in [1, inf]")
     t0 = time.perf_counter()
     raw = md_raw(p, velocities, par, model, progress)
+    if raw["stopped_by"] == "steps":  # the core's run of its steps: a minimiser's step limit
+        raw["stopped_by"] = "max_steps"
     time_unit = 1.0 / np.sqrt(model.k)
     extra = {
         "python_wall_time": time.perf_counter() - t0,

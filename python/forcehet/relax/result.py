@@ -32,7 +32,7 @@ class MinimizeResult:
         packing: the final Packing.
         converged: whether the stopping test was met.
         stopped_by: which test ended it: "force", "energy", "max_steps", "stalled",
-            "interrupted".
+            "interrupted"; a quench (method "md") says "static" when it met its test.
         steps, evaluations, list_builds: iterations, force evaluations, neighbour-list builds.
         energy: final E (k d0^2); max_force: final max_i |F_i|; mean_contact_force: <F>.
         pressure: static pressure (k / d0); stress: (3, 3).
