@@ -6,10 +6,12 @@ the two relaxations can be set against the spread over seeds.
 
     PYTHONPATH=python python3 benchmarks/benchmark_sediment_finish.py [--cells 8 8 12]
         [--labels C9 C12 GA] [--seeds 0 1 2] [--settle 0.1] [--finish fire] [--from-start]
+        [--dt 0.2]
 
 With --from-start the second relaxation is the minimiser alone under gravity from the start
-(sediment(method=...)), with no damped MD; a summary per label ends the output (means and
-spreads over the seeds, paired tests against MD).
+(sediment(method=...)), with no damped MD; with --dt DT it is the same damped MD with the
+time step DT (sqrt(m/k)) instead of the default. A summary per label ends the output (means
+and spreads over the seeds, paired tests against MD).
 
 Label GA is the amorphous deposition (sediment_amorphous of the same column). Each finished
 row also says whether it ends in MD's own minimum: the largest displacement of a particle
@@ -36,14 +38,22 @@ OUT = Path(__file__).resolve().parent / "out"
 
 
 def one(
-    cells, label: str, seed: int, settle: float | None, finish: str = "fire", start=False
+    cells,
+    label: str,
+    seed: int,
+    settle: float | None,
+    finish: str = "fire",
+    start=False,
+    dt: float | None = None,
 ) -> tuple:
-    """(row, f, packing) of one sedimentation: by MD alone (settle None), finished, or
-    (start) by the minimiser `finish` alone from the start."""
+    """(row, f, packing) of one sedimentation: by MD alone (settle None; time step dt, None
+    for the default), finished, or (start) by the minimiser `finish` alone from the start."""
     if start:
         kw = {"method": finish}
     else:
         kw = {} if settle is None else {"finish": finish, "settle_ftol": settle}
+    if dt is not None:
+        kw["dt"] = dt
     c0 = time.process_time()
     if label == "GA":
         r = sediment_amorphous(cells=tuple(cells), seed=seed, **kw)
@@ -57,7 +67,7 @@ def one(
         "relaxation": (
             f"{finish} from the start"
             if start
-            else "md"
+            else ("md" if dt is None else f"md, dt {dt:g}")
             if settle is None
             else f"md to {settle:g} <F>, then {finish}"
         ),
@@ -122,14 +132,23 @@ def main() -> None:
         action="store_true",
         help="compare with the minimiser alone from the start (sediment(method=FINISH))",
     )
+    ap.add_argument(
+        "--dt",
+        type=float,
+        default=None,
+        help="compare with damped MD alone at this time step (sqrt(m/k)) instead",
+    )
     args = ap.parse_args()
     rows = []
     for label in args.labels:
         for seed in args.seeds:
             md, f_md, p_md = one(args.cells, label, seed, None)
-            fin, f_fin, p_fin = one(
-                args.cells, label, seed, args.settle, args.finish, start=args.from_start
-            )
+            if args.dt is not None:
+                fin, f_fin, p_fin = one(args.cells, label, seed, None, dt=args.dt)
+            else:
+                fin, f_fin, p_fin = one(
+                    args.cells, label, seed, args.settle, args.finish, start=args.from_start
+                )
             fin["ks_to_md"] = float(ks_2samp(f_md, f_fin).statistic)
             fin.update(same_minimum(p_md, p_fin))
             for row in (md, fin):
@@ -141,9 +160,16 @@ def main() -> None:
         "settle": args.settle,
         "finish": args.finish,
         "from_start": args.from_start,
+        "dt": args.dt,
         "load": os.getloadavg(),
     }
-    name = "sediment_from_start.json" if args.from_start else "sediment_finish.json"
+    name = (
+        f"sediment_dt{args.dt:g}.json"
+        if args.dt is not None
+        else "sediment_from_start.json"
+        if args.from_start
+        else "sediment_finish.json"
+    )
     (OUT / name).write_text(json.dumps({"meta": meta, "rows": rows}, indent=1))
     print(summary(rows))
 
