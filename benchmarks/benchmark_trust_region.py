@@ -10,7 +10,8 @@ follows negative curvature; trust-ncg is Steihaug's truncated CG. Both see the H
 through products H v; the matrix is assembled (forcehet.hessian, rattlers kept) once per
 point at which a product is asked. Counted per run: iterations, energy-and-force
 evaluations, Hessian assemblies, Hessian-vector products, processor seconds, and the
-smallest max |F_i| / <F> reached. Writes benchmarks/out/trust_region.json.
+smallest max |F_i| / <F> reached, and max |F_i| / <F> every TRACE_EVERY iterations. Writes
+benchmarks/out/trust_region.json.
 
 This measures the optimisation, not an engine: the trust-region loop runs in Python, so
 its seconds are an upper bound; the counts are what a C++ version would have to do.
@@ -31,6 +32,7 @@ import forcehet as fh
 
 OUT = Path(__file__).resolve().parent / "out"
 FTOL = 1e-10
+TRACE_EVERY = 50
 
 
 class Counted:
@@ -80,10 +82,14 @@ def trust_region(start: fh.Packing, method: str, max_iter: int) -> dict:
     f = Counted(start)
     iterations = [0]
     best = [np.inf]
+    trace = []
 
     def stop_when_converged(intermediate_result):
         iterations[0] += 1
-        best[0] = min(best[0], f.ratio(intermediate_result.x))
+        ratio = f.ratio(intermediate_result.x)
+        best[0] = min(best[0], ratio)
+        if iterations[0] % TRACE_EVERY == 0:
+            trace.append((iterations[0], ratio))
         if best[0] <= FTOL:
             raise StopIteration
 
@@ -109,6 +115,7 @@ def trust_region(start: fh.Packing, method: str, max_iter: int) -> dict:
         "converged": bool(best[0] <= FTOL),
         "smallest_ratio": best[0],
         "message": message,
+        "trace": trace,
     }
 
 
@@ -139,7 +146,7 @@ def main() -> None:
         for row in [lbfgs(start)] + [trust_region(start, m, args.max_iter) for m in args.methods]:
             row.update(n=args.n, seed=seed)
             rows.append(row)
-            print(json.dumps(row), flush=True)
+            print(json.dumps({k: v for k, v in row.items() if k != "trace"}), flush=True)
     OUT.mkdir(exist_ok=True)
     meta = {"n": args.n, "ftol": FTOL, "load": os.getloadavg(), "time_utc": time.asctime()}
     (OUT / "trust_region.json").write_text(json.dumps({"meta": meta, "rows": rows}, indent=1))
