@@ -54,6 +54,17 @@ def test_job_classes_and_sizes():
     )
     assert weak.law("sediment-strong")[2] == "sediment-weak"  # until a strong one is measured
     assert job_class(Job("k", "sediment_amorphous", {"cells": (2, 2, 4)})) == "sediment_amorphous"
+    # a pile relaxed otherwise than by the default damped MD is a class of its own
+    by_fire = Job("k", "sediment", {"cells": (2, 2, 4), "label": "C9", "method": "fire"})
+    assert job_class(by_fire) == "sediment-strong-by-fire"
+    longer_dt = Job("k", "sediment_amorphous", {"cells": (2, 2, 4), "dt": 0.2, "finish": "cg"})
+    assert job_class(longer_dt) == "sediment_amorphous-dt0.2-finish-cg"
+    md = Job("k", "sediment", {"cells": (2, 2, 4), "label": "C9", "method": "md", "dt": None})
+    assert job_class(md) == "sediment-strong"
+    strong = CostModel({"sediment-strong": [(64, 1.0)], "sediment_amorphous": [(64, 2.0)]})
+    assert strong.law("sediment-strong-by-fire")[2] == "sediment-strong"  # until measured
+    assert strong.law("sediment_amorphous-dt0.2-finish-cg")[2] == "sediment_amorphous"
+    assert CostModel({"sediment-strong-by-fire": [(64, 0.5)]}).predict(by_fire) == 0.5
     assert job_size(Job("k", "sediment", {"cells": (2, 3, 4)})) == 96
     assert job_size(Job("k", "amorphous", {"n": 77, "phi": 0.742})) == 77
 

@@ -66,11 +66,26 @@ def job_class(job: Job) -> str:
         return ("A1" if float(p.get("phi", 0.0)) >= 0.70 else "A2") + modes
     if job.kind == "sediment":  # a diluted crystal's pile collapses for longer
         regime = "weak" if p.get("label") in WEAK_LABELS else "strong"
-        finish = f"-finish-{p['finish']}" if p.get("finish") else ""
-        return f"sediment-{regime}{finish}" + modes
-    if p.get("finish"):  # a deposition finished by a minimiser
+        return f"sediment-{regime}" + _pile_relaxation(p) + modes
+    if job.kind == "sediment_amorphous":
+        return job.kind + _pile_relaxation(p) + modes
+    if p.get("finish"):
         return f"{job.kind}-finish-{p['finish']}" + modes
     return job.kind + modes
+
+
+def _pile_relaxation(p: dict) -> str:
+    """The class suffix of a pile's relaxation when it is not the default damped MD: a
+    minimiser from the start ("-by-fire"), another MD time step ("-dt0.2"), a finishing
+    minimiser ("-finish-fire"); each costs differently."""
+    out = ""
+    if p.get("method") not in (None, "md"):
+        out += f"-by-{p['method']}"
+    if p.get("dt") is not None:
+        out += f"-dt{float(p['dt']):g}"
+    if p.get("finish"):
+        out += f"-finish-{p['finish']}"
+    return out
 
 
 def load_calibration(path=CALIBRATION) -> dict:
@@ -109,13 +124,15 @@ class CostModel:
     def law(self, cls: str) -> tuple:
         """(a, alpha, source class) for a class (a fallback's when the class is unmeasured)."""
         # Unmeasured: the class without its modes, then without its removal steps, then
-        # without its finishing minimiser, then the FALLBACK chain, the first one measured.
+        # without its finishing minimiser, its MD time step or its pile minimiser, then the
+        # FALLBACK chain, the first one measured.
         modes = "+modes" if cls.endswith("+modes") else ""
         base = cls.removesuffix("+modes")
         candidates = [cls]
         if modes and base in FALLBACK:  # the fallback's law with modes before without
             candidates.append(FALLBACK[base] + modes)
         candidates += [base, base.split("-steps")[0], base.split("-finish")[0]]
+        candidates += [base.split("-dt")[0], base.split("-by-")[0]]
         seen = None
         for c in candidates:
             while c not in self.laws and c in FALLBACK:
