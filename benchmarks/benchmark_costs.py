@@ -11,6 +11,10 @@ Sources of (N, CPU s) points, each kept with its origin in the file:
   would have to guess.
 
 Usage: python benchmarks/benchmark_costs.py --stores TINY/study.h5 QUICK/study.h5
+
+With --add-to CALIBRATION the points of an earlier calibration are kept (its stores need not
+exist any more) and the new stores' records are added to them; its anchors are replaced by
+ANCHORS, and its own MD runs by new ones unless --no-md.
 """
 
 from __future__ import annotations
@@ -70,10 +74,25 @@ def main() -> None:
     ap.add_argument("--stores", nargs="*", default=[], help="finished stores to read")
     ap.add_argument("--out", default=str(CALIBRATION))
     ap.add_argument("--no-md", action="store_true", help="skip the MD calibration runs")
+    ap.add_argument(
+        "--add-to", default=None, help="an earlier calibration whose points are kept (see above)"
+    )
     args = ap.parse_args()
 
     points: dict = {}
     sources: dict = {}
+    made_by = "python benchmarks/benchmark_costs.py"
+    if args.add_to:
+        earlier = json.loads(Path(args.add_to).read_text())
+        replaced = {a[3] for a in ANCHORS}
+        if not args.no_md:
+            replaced.add("benchmark_costs.py run")
+        for cls, pts in earlier["classes"].items():
+            for point, source in zip(pts, earlier["sources"][cls]):
+                if source not in replaced:
+                    points.setdefault(cls, []).append(tuple(point))
+                    sources.setdefault(cls, []).append(source)
+        made_by = f"{earlier['made_by']}; then {made_by} --add-to"
     for cls, pts in calibrate(args.stores).items():
         points.setdefault(cls, []).extend(pts)
         sources.setdefault(cls, []).extend(["store"] * len(pts))
@@ -90,8 +109,7 @@ def main() -> None:
         points.setdefault(cls, []).append((n, seconds))
         sources.setdefault(cls, []).append(source)
     out = {
-        "made_by": "python benchmarks/benchmark_costs.py "
-        + " ".join(["--stores", *args.stores] if args.stores else []),
+        "made_by": " ".join([made_by, *(["--stores", *args.stores] if args.stores else [])]),
         "time_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "load_average": os.getloadavg()[0],
         "classes": {k: [list(p) for p in v] for k, v in sorted(points.items())},
