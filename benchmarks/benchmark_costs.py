@@ -92,7 +92,7 @@ def main() -> None:
                 if source not in replaced:
                     points.setdefault(cls, []).append(tuple(point))
                     sources.setdefault(cls, []).append(source)
-        made_by = f"{earlier['made_by']}; then {made_by} --add-to"
+        made_by = f"{earlier['made_by']}; then {made_by} --add-to {args.add_to}"
     for cls, pts in calibrate(args.stores).items():
         points.setdefault(cls, []).extend(pts)
         sources.setdefault(cls, []).extend(["store"] * len(pts))
@@ -109,7 +109,10 @@ def main() -> None:
         points.setdefault(cls, []).append((n, seconds))
         sources.setdefault(cls, []).append(source)
     out = {
-        "made_by": " ".join([made_by, *(["--stores", *args.stores] if args.stores else [])]),
+        "made_by": " ".join(
+            [made_by, *(["--stores", *args.stores] if args.stores else [])]
+            + (["--no-md"] if args.no_md else [])
+        ),
         "time_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "load_average": os.getloadavg()[0],
         "classes": {k: [list(p) for p in v] for k, v in sorted(points.items())},
