@@ -43,7 +43,6 @@ class Counted:
         self.start = start
         self.counts = {"evaluations": 0, "assemblies": 0, "products": 0}
         self._eval_key = self._hess_key = None
-        self.best = np.inf
 
     def _packing(self, x):
         return fh.Packing(x.reshape(-1, 3) % self.start.box, self.start.radii, self.start.box)
