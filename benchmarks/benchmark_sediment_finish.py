@@ -6,12 +6,13 @@ the two relaxations can be set against the spread over seeds.
 
     PYTHONPATH=python python3 benchmarks/benchmark_sediment_finish.py [--cells 8 8 12]
         [--labels C9 C12 GA] [--seeds 0 1 2] [--settle 0.1] [--finish fire] [--from-start]
-        [--dt 0.2]
+        [--dt 0.05 0.2]
 
 With --from-start the second relaxation is the minimiser alone under gravity from the start
-(sediment(method=...)), with no damped MD; with --dt DT it is the same damped MD with the
-time step DT (sqrt(m/k)) instead of the default. A summary per label ends the output (means
-and spreads over the seeds, paired tests against MD).
+(sediment(method=...)), with no damped MD; with --dt DT [DT ...] it is the same damped MD at
+each time step DT (sqrt(m/k)) besides the default, every one from the same removal and
+start. A summary per label ends the output (means and spreads over the seeds, and paired
+tests between every two relaxations).
 
 Label GA is the amorphous deposition (sediment_amorphous of the same column). Each finished
 row also says whether it ends in MD's own minimum: the largest displacement of a particle
@@ -109,14 +110,17 @@ def summary(rows) -> str:
             lines.append(
                 f"| {label} | {path} | {len(rs)} | " + " | ".join(cells) + f" | {cpu:.0f} |"
             )
-        md, other = by["md"], by[paths[-1]]
-        for k in ("phi_bulk", "z_mean", "f_std", "rattler_fraction"):
-            a = np.array([r[k] for r in md])
-            b = np.array([r[k] for r in other])
-            tests.append(
-                f"{label} {k}: mean difference {np.mean(b - a):+.4f}, paired t p = "
-                f"{ttest_rel(b, a).pvalue:.2f}, Wilcoxon p = {wilcoxon(b, a).pvalue:.2f}"
-            )
+        for i, first in enumerate(paths):
+            for second in paths[i + 1 :]:
+                for k in ("phi_bulk", "z_mean", "f_std", "rattler_fraction"):
+                    a = np.array([r[k] for r in by[first]])
+                    b = np.array([r[k] for r in by[second]])
+                    tests.append(
+                        f"{label} {k}, {second} minus {first}: mean difference "
+                        f"{np.mean(b - a):+.4f} (standard error "
+                        f"{np.std(b - a, ddof=1) / np.sqrt(len(a)):.4f}), paired t p = "
+                        f"{ttest_rel(b, a).pvalue:.2f}, Wilcoxon p = {wilcoxon(b, a).pvalue:.2f}"
+                    )
     return "\n".join([*lines, "", *tests])
 
 
@@ -135,25 +139,28 @@ def main() -> None:
     ap.add_argument(
         "--dt",
         type=float,
+        nargs="+",
         default=None,
-        help="compare with damped MD alone at this time step (sqrt(m/k)) instead",
+        help="compare with damped MD alone at each of these time steps (sqrt(m/k))",
     )
     args = ap.parse_args()
     rows = []
     for label in args.labels:
         for seed in args.seeds:
             md, f_md, p_md = one(args.cells, label, seed, None)
+            rows.append(md)
+            print(json.dumps(md), flush=True)
             if args.dt is not None:
-                fin, f_fin, p_fin = one(args.cells, label, seed, None, dt=args.dt)
+                others = [one(args.cells, label, seed, None, dt=dt) for dt in args.dt]
             else:
-                fin, f_fin, p_fin = one(
-                    args.cells, label, seed, args.settle, args.finish, start=args.from_start
-                )
-            fin["ks_to_md"] = float(ks_2samp(f_md, f_fin).statistic)
-            fin.update(same_minimum(p_md, p_fin))
-            for row in (md, fin):
-                rows.append(row)
-                print(json.dumps(row), flush=True)
+                others = [
+                    one(args.cells, label, seed, args.settle, args.finish, start=args.from_start)
+                ]
+            for fin, f_fin, p_fin in others:
+                fin["ks_to_md"] = float(ks_2samp(f_md, f_fin).statistic)
+                fin.update(same_minimum(p_md, p_fin))
+                rows.append(fin)
+                print(json.dumps(fin), flush=True)
     OUT.mkdir(exist_ok=True)
     meta = {
         "cells": args.cells,
@@ -164,7 +171,7 @@ def main() -> None:
         "load": os.getloadavg(),
     }
     name = (
-        f"sediment_dt{args.dt:g}.json"
+        "sediment_dt" + "-".join(f"{dt:g}" for dt in args.dt) + ".json"
         if args.dt is not None
         else "sediment_from_start.json"
         if args.from_start
