@@ -38,6 +38,16 @@ def test_column_is_static_and_base_carries_the_weight(column):
     assert r.params["seed"] == 0 and r.params["gravity"] == G
 
 
+def test_observables_of_a_pile_give_no_box_packing_fraction(column):
+    from forcehet.analysis import observe
+
+    # the box is the column the pile was made from, with the room above it: its packing
+    # fraction is not the pile's, which is phi_bulk in the depth window
+    obs = observe(column.packing, column.contacts)
+    assert "phi" not in obs and obs["n"] == column.packing.n
+    assert "phi" in observe(fh.fcc(2))
+
+
 def test_pressure_at_depth_is_weight_above_per_area(column):
     p = column.packing
     z = np.sort(p.positions[:, 2])

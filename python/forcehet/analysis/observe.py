@@ -50,10 +50,14 @@ def observe(
         "pressure_backbone" the same over backbone contacts, "energy" E (k d0^2),
         "energy_per_particle" E / N, "particle_pressure" (N,) p_i (0 for rattlers);
         g(r) over non-rattlers: "r_centres", "g_r";
-        "n" particles, "phi".
+        "n" particles; "phi" the packing fraction, only for a packing periodic along all
+        three axes (a pile on a base fills only part of its box, so the box's fraction is not
+        the pile's: protocol (iii) reports its own "phi_bulk" in a depth window).
     """
     c = as_contacts(packing, contacts)
-    out = {"n": packing.n, "phi": packing.phi}
+    out = {"n": packing.n}
+    if all(packing.periodic):
+        out["phi"] = packing.phi
     coord = coordination(c)
     out.update(coord)
     ang = contact_angles(c, nbins=theta_bins)

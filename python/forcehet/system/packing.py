@@ -111,7 +111,9 @@ class Packing:
 
     @property
     def phi(self) -> float:
-        """Packing fraction sum_i (pi/6) d_i^3 / V."""
+        """Packing fraction of the box, sum_i (pi/6) d_i^3 / V. For a packing with a wall
+        (protocol (iii)) V includes the empty column above the pile, so this is not the
+        pile's fraction (protocol (iii) gives that as details["phi_bulk"])."""
         return float(np.pi / 6.0 * np.sum(self.diameters**3) / self.volume)
 
     def with_phi(self, phi: float) -> Packing:
