@@ -6,7 +6,7 @@ the two relaxations can be set against the spread over seeds.
 
     PYTHONPATH=python python3 benchmarks/benchmark_sediment_finish.py [--cells 8 8 12]
         [--labels C9 C12 GA] [--seeds 0 1 2] [--settle 0.1] [--finish fire] [--from-start]
-        [--dt 0.05 0.2]
+        [--dt 0.05 0.2] [--summarise FILE ...]
 
 With --from-start the second relaxation is the minimiser alone under gravity from the start
 (sediment(method=...)), with no damped MD; with --dt DT [DT ...] it is the same damped MD at
@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 from scipy.stats import ks_2samp, ttest_rel, wilcoxon
+from scipy.stats import t as t_dist
 
 from _compare import same_minimum
 from forcehet.protocols.sedimentation import sediment, sediment_amorphous, window_statistics
@@ -112,16 +113,44 @@ def summary(rows) -> str:
             )
         for i, first in enumerate(paths):
             for second in paths[i + 1 :]:
+                # paired over the seeds both relaxations have (a run cut short has fewer)
+                one_a = {r["seed"]: r for r in by[first]}
+                one_b = {r["seed"]: r for r in by[second]}
+                both = sorted(one_a.keys() & one_b.keys())
+                if len(both) < 2:
+                    continue
                 for k in ("phi_bulk", "z_mean", "f_std", "rattler_fraction"):
-                    a = np.array([r[k] for r in by[first]])
-                    b = np.array([r[k] for r in by[second]])
+                    a = np.array([one_a[seed][k] for seed in both])
+                    b = np.array([one_b[seed][k] for seed in both])
+                    d = b - a
+                    se = np.std(d, ddof=1) / np.sqrt(len(d))
+                    half = t_dist.ppf(0.975, len(d) - 1) * se
                     tests.append(
-                        f"{label} {k}, {second} minus {first}: mean difference "
-                        f"{np.mean(b - a):+.4f} (standard error "
-                        f"{np.std(b - a, ddof=1) / np.sqrt(len(a)):.4f}), paired t p = "
+                        f"{label} {k}, {second} minus {first} ({len(both)} seeds): mean difference "
+                        f"{np.mean(d):+.4f} (standard error {se:.4f}, 95 % interval "
+                        f"{np.mean(d) - half:+.4f} to {np.mean(d) + half:+.4f}), paired t p = "
                         f"{ttest_rel(b, a).pvalue:.2f}, Wilcoxon p = {wilcoxon(b, a).pvalue:.2f}"
                     )
     return "\n".join([*lines, "", *tests])
+
+
+def read_rows(files) -> list:
+    """The rows of earlier runs: each file is this script's JSON output or a log of its
+    printed lines (one JSON row a line; other lines are skipped). A (label, seed, relaxation)
+    seen twice keeps its first row."""
+    rows, seen = [], set()
+    for name in files:
+        text = Path(name).read_text()
+        try:
+            found = json.loads(text)["rows"]
+        except (json.JSONDecodeError, KeyError, TypeError):
+            found = [json.loads(line) for line in text.splitlines() if line.startswith('{"label"')]
+        for r in found:
+            key = (r["label"], r["seed"], r["relaxation"])
+            if key not in seen:
+                seen.add(key)
+                rows.append(r)
+    return rows
 
 
 def main() -> None:
@@ -143,7 +172,17 @@ def main() -> None:
         default=None,
         help="compare with damped MD alone at each of these time steps (sqrt(m/k))",
     )
+    ap.add_argument(
+        "--summarise",
+        nargs="+",
+        metavar="FILE",
+        help="run nothing: the summary of the rows in these files (this script's JSON output, "
+        "or its printed JSON lines, e.g. several runs' logs over other seeds)",
+    )
     args = ap.parse_args()
+    if args.summarise:
+        print(summary(read_rows(args.summarise)))
+        return
     rows = []
     for label in args.labels:
         for seed in args.seeds:
