@@ -97,3 +97,45 @@ def test_only_runs_the_jobs_with_those_key_prefixes(tmp_path, capsys):
     assert main([*argv, "--only", "i/C13"]) == 2
     assert "--only: no job has a key under ['i/C13'] of scale 'tiny'" in capsys.readouterr().err
     assert main([*argv, "--estimate", "--only", "i/C13"]) == 2
+
+
+def test_a_record_made_with_other_parameters_is_refused_not_skipped(tmp_path, capsys):
+    # A store written by another version of the scale holds the key with other parameters:
+    # skipping it would put that configuration into this scale's ensemble unannounced.
+    from forcehet.store import Store
+    from forcehet.study.jobs import run_job
+    from forcehet.study.plan import Job
+    from forcehet.study.reproduce import estimate
+
+    out = tmp_path / "mixed"
+    out.mkdir()
+    other = Job("i/C11/seed0", "vacancies", {"cells": 3, "label": "C11", "seed": 5, "modes_k": 0})
+    rec = run_job(other)
+    with Store(out / STORE_NAME, mode="a") as store:
+        store.write(
+            other.key,
+            packing=rec["packing"],
+            contacts=rec["contacts"],
+            observables=rec["observables"],
+            relaxation=rec["relaxation"],
+            metadata=rec["metadata"],
+        )
+    argv = ["--quiet", "reproduce", "--scale", "tiny", "--out", str(out), "--workers", "1"]
+    assert main([*argv, "--only", "i/C11/"]) != 0
+    err = capsys.readouterr().err
+    assert "i/C11/seed0 was made with" in err and "'seed': 5" in err and "'seed': 0" in err
+    with pytest.raises(Exception, match="i/C11/seed0 was made with"):
+        estimate("tiny", out / STORE_NAME)
+    with Store(out / STORE_NAME, mode="r") as store:
+        assert sorted(store.keys()) == ["i/C11/seed0"]  # nothing computed, nothing replaced
+
+
+def test_a_record_made_with_the_same_parameters_is_skipped(tiny_run):
+    from forcehet.store import Store
+    from forcehet.study.plan import jobs, scale
+    from forcehet.study.reproduce import held
+
+    out, _ = tiny_run
+    plan = jobs(scale("tiny"))
+    with Store(out / STORE_NAME, mode="r") as store:
+        assert [j.key for j in held(plan, store)] == [j.key for j in plan]

@@ -11,6 +11,8 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
+import numpy as np
+
 from forcehet import __version__
 from forcehet.study.costs import CostModel
 from forcehet.study.plan import jobs as plan_jobs
@@ -21,6 +23,44 @@ from forcehet.study.sweep import Terminated, run_jobs
 log = logging.getLogger(__name__)
 
 STORE_NAME = "study.h5"
+
+
+def _plain(value):
+    """A parameter as plain Python (tuples and arrays as lists, NumPy scalars as numbers), so
+    that a job's parameters compare equal to the same parameters read back from a store."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def held(plan, store) -> list:
+    """The jobs of plan whose records the store holds.
+
+    Raises:
+        StoreError: a record under a job's key was made with other parameters than the job
+            asks for (a store of an earlier version of the scale, or of another scale): its
+            key, what it holds and what the plan asks for. Skipping it would mix the two
+            into one ensemble.
+    """
+    from forcehet.store.results import StoreError
+
+    out = []
+    for job in plan:
+        if job.key not in store:
+            continue
+        stored = _plain(store.metadata_of(job.key).get("params", {}))
+        wanted = _plain(dict(job.params))
+        if stored != wanted:
+            raise StoreError(
+                f"{store.path}: {job.key} was made with {stored}, this plan asks for "
+                f"{wanted}; write to another --out, or remove that record first"
+            )
+        out.append(job)
+    return out
 
 
 def _progress(total: float, quiet: bool, desc: str):
@@ -133,7 +173,8 @@ def compute(
     if only is not None:
         plan = select(plan, only)
     with Store(store_path, mode="a") as store:
-        todo = [j for j in plan if j.key not in store]
+        done_keys = {j.key for j in held(plan, store)}
+        todo = [j for j in plan if j.key not in done_keys]
         before = len(plan) - len(todo)
         costs = CostModel()
         predicted = {j.key: costs.predict(j) for j in todo}
@@ -245,5 +286,6 @@ def estimate(scale_name: str, store_path=None, *, workers: int = 1, only=None) -
         plan = select(plan, only)
     if store_path is not None and Path(store_path).exists():
         with Store(store_path, mode="r") as store:
-            plan = [j for j in plan if j.key not in store]
+            done_keys = {j.key for j in held(plan, store)}
+        plan = [j for j in plan if j.key not in done_keys]
     return CostModel().estimate(plan, workers=workers)
