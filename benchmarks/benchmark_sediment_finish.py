@@ -103,8 +103,10 @@ def summary(rows) -> str:
             for p in paths
         }
         for path, rs in by.items():
+            # one seed has no spread: its value alone
             cells = [
-                f"{np.mean([r[k] for r in rs]):.4f} +- {np.std([r[k] for r in rs], ddof=1):.4f}"
+                f"{np.mean([r[k] for r in rs]):.4f}"
+                + (f" +- {np.std([r[k] for r in rs], ddof=1):.4f}" if len(rs) > 1 else "")
                 for k in ("phi_bulk", "z_mean", "f_std", "rattler_fraction")
             ]
             cpu = sum(r["cpu_seconds"] for r in rs)
