@@ -30,6 +30,7 @@ from forcehet.study.costs import CALIBRATION, calibrate, job_class, job_size
 from forcehet.study.jobs import run_job
 from forcehet.study.plan import QUENCH_FINISH_APART, Job
 
+TWICE = "docs/performance.md, sedimentation at twice the time step"
 #: (class, N, CPU s, source): measurements at the study's size from the docs.
 ANCHORS = [
     ("i-min-weak", 16384, 0.4, "docs/performance.md, protocols at the study's size: C2, CG"),
@@ -48,6 +49,10 @@ ANCHORS = [
         "docs/performance.md, the paper scale: protocol (iii) C9, 1.29e6 MD steps to static",
     ),
     ("sediment_amorphous", 4000, 420.0, "docs/performance.md, dynamics: GA N = 4,000 (wall)"),
+    # the paper scale's piles at twice the default time step (plan.PAPER.sediment_dt)
+    ("sediment-weak-dt0.2", 32000, 64.0, f"{TWICE}: C6 at N = 32,000"),
+    ("sediment-strong-dt0.2", 32000, 599.0, f"{TWICE}: C9 at N = 32,000"),
+    ("sediment_amorphous-dt0.2", 32000, 2776.0, f"{TWICE}: GA at N = 32,000"),
     ("i-md-weak", 256000, 157.0, "docs/performance.md, dynamics: quenched MD, C2, 40^3 cells"),
 ]
 

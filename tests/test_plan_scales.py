@@ -81,6 +81,14 @@ def test_paper_scale_finishes_only_protocol_ii_quenches_by_cg_with_rattlers_apar
     assert {j.key.split("/")[0] for j in md} == {"i-md", "ii-md"}
 
 
+def test_only_the_paper_scale_sediments_at_its_own_time_step():
+    piles = [j for j in jobs(PAPER) if j.kind in ("sediment", "sediment_amorphous")]
+    assert len(piles) == (len(LABELS) + 1) * PAPER.sediment_seeds
+    assert {j.params["dt"] for j in piles} == {PAPER.sediment_dt}
+    others = [j for name in SCALES if name != "paper" for j in jobs(scale(name))]
+    assert not [j.key for j in others if "dt" in j.params]
+
+
 def test_paths_scale_every_protocol_label_path_and_seed():
     js = jobs(PATHS_SCALE)
     assert len(js) == 2 * 7 * 6 * 10

@@ -84,6 +84,9 @@ class Scale:
     #: protocols ("i", "ii") whose MD variants' quench is finished by CG with the rattlers
     #: apart (QUENCH_FINISH_APART) instead of damped MD to ftol
     md_finish: tuple = ()
+    #: time step (sqrt(m/k)) of the sedimented piles' damped MD (protocol (iii) and GA);
+    #: None for the MD's default
+    sediment_dt: float | None = None
 
     @property
     def n(self) -> int:
@@ -145,6 +148,10 @@ PAPER = Scale(
     # is far cheaper; protocol (i) at strong disorder still rearranges below 1e-3 <F>
     # (docs/performance.md, "Quenches finished by a minimiser")
     md_finish=("ii",),
+    # twice the MD's default step, at half the cost: the piles' phi, z and P(f) agree with
+    # those at half the default step within the bounds measured in docs/performance.md
+    # ("Sedimentation at twice the time step"), as closely as the default's own do
+    sediment_dt=0.2,
 )
 
 
@@ -350,13 +357,14 @@ def _figure_jobs(s: Scale) -> list:
                     {"n": s.amorphous_n, "phi": phi, "seed": seed, "modes_k": 0},
                 )
             )
+    pile_dt = {} if s.sediment_dt is None else {"dt": s.sediment_dt}
     for label in s.sediment_labels:
         for seed in range(s.sediment_seeds):
             out.append(
                 Job(
                     f"iii/{label}/seed{seed}",
                     "sediment",
-                    {"cells": s.sediment_cells, "label": label, "seed": seed},
+                    {"cells": s.sediment_cells, "label": label, "seed": seed, **pile_dt},
                 )
             )
     for seed in range(s.sediment_seeds):
@@ -364,7 +372,7 @@ def _figure_jobs(s: Scale) -> list:
             Job(
                 f"iii/GA/seed{seed}",
                 "sediment_amorphous",
-                {"cells": s.sediment_cells, "seed": seed},
+                {"cells": s.sediment_cells, "seed": seed, **pile_dt},
             )
         )
     out.append(Job("fig8/glass/seed0", "glass", {"n": s.glass_n, "seed": 0}))
