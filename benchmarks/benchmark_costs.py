@@ -15,6 +15,15 @@ Usage: python benchmarks/benchmark_costs.py --stores TINY/study.h5 QUICK/study.h
 With --add-to CALIBRATION the points of an earlier calibration are kept (its stores need not
 exist any more) and the new stores' records are added to them; its anchors are replaced by
 ANCHORS, and its own MD runs by new ones unless --no-md.
+
+The speed probe (forcehet.study.speed_probe) lets the estimate scale to another machine; the
+calibration keeps the probe's time on its own machine. A new calibration (no --add-to) runs
+the probe itself: its stores must have been made on this machine. With --add-to the earlier
+reference is kept, unless --probe-reference-from STORE ... names stores made here, now, with
+jobs the calibration already holds (for example `forcehet reproduce --scale quick --only i ii
+amorphous`): then this machine's speed against the calibration's is the median, over the
+classes and sizes both hold, of the ratio of their median CPU times, and the reference is the
+probe's time here divided by it.
 """
 
 from __future__ import annotations
@@ -26,9 +35,12 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
-from forcehet.study.costs import CALIBRATION, calibrate, job_class, job_size
+import numpy as np
+
+from forcehet.study.costs import CALIBRATION, calibrate, job_class, job_size, matched_times
 from forcehet.study.jobs import run_job
 from forcehet.study.plan import QUENCH_FINISH_APART, Job
+from forcehet.study.speed_probe import PROBE_REPEATS, probe_seconds
 
 TWICE = "docs/performance.md, sedimentation at twice the time step"
 #: (class, N, CPU s, source): measurements at the study's size from the docs.
@@ -74,6 +86,33 @@ def md_calibration_jobs() -> list:
     return jobs
 
 
+def probe_reference(stores, calibration: dict) -> dict:
+    """The speed probe's time on the calibration's machine, from stores made here of jobs it
+    holds and the probe run here (module docstring)."""
+    rows = matched_times(calibrate(stores), calibration)
+    if not rows:
+        raise SystemExit("--probe-reference-from: no class and size in common with the calibration")
+    ratios = np.array([mine / there for _, _, there, mine in rows])
+    for (cls, n, there, mine), r in zip(rows, ratios):
+        print(f"  {cls} N={n}: calibration {there:.3g} s, here {mine:.3g} s, x{r:.2f}")
+    here = probe_seconds()
+    factor = float(np.median(ratios))
+    q25, q75 = np.percentile(ratios, [25, 75])
+    print(
+        f"this machine takes x{factor:.2f} (quartiles {q25:.2f}-{q75:.2f}, {ratios.size} class "
+        f"sizes) the calibration's time; the probe {here:.3f} s here"
+    )
+    return {
+        "seconds": here / factor,
+        "how": (
+            f"probe {here:.4f} s (least of {PROBE_REPEATS}) on a machine that ran "
+            f"{ratios.size} of the calibration's class sizes x{factor:.3f} (median; quartiles "
+            f"{q25:.2f}-{q75:.2f}) as long, measured "
+            f"{datetime.now(timezone.utc).isoformat(timespec='minutes')}"
+        ),
+    }
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--stores", nargs="*", default=[], help="finished stores to read")
@@ -82,13 +121,21 @@ def main() -> None:
     ap.add_argument(
         "--add-to", default=None, help="an earlier calibration whose points are kept (see above)"
     )
+    ap.add_argument(
+        "--probe-reference-from",
+        nargs="+",
+        default=None,
+        help="stores made here of jobs the calibration holds: derive the probe's reference",
+    )
     args = ap.parse_args()
 
     points: dict = {}
     sources: dict = {}
     made_by = "python benchmarks/benchmark_costs.py"
+    probe = None
     if args.add_to:
         earlier = json.loads(Path(args.add_to).read_text())
+        probe = earlier.get("probe")
         replaced = {a[3] for a in ANCHORS}
         if not args.no_md:
             replaced.add("benchmark_costs.py run")
@@ -113,15 +160,29 @@ def main() -> None:
     for cls, n, seconds, source in ANCHORS:
         points.setdefault(cls, []).append((n, seconds))
         sources.setdefault(cls, []).append(source)
+    if args.probe_reference_from:
+        probe = probe_reference(args.probe_reference_from, points)
+    elif not args.add_to:
+        seconds = probe_seconds()
+        probe = {
+            "seconds": seconds,
+            "how": f"probe (least of {PROBE_REPEATS}) beside the calibration's stores",
+        }
     out = {
         "made_by": " ".join(
             [made_by, *(["--stores", *args.stores] if args.stores else [])]
             + (["--no-md"] if args.no_md else [])
+            + (
+                ["--probe-reference-from", *args.probe_reference_from]
+                if args.probe_reference_from
+                else []
+            )
         ),
         "time_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "load_average": os.getloadavg()[0],
         "classes": {k: [list(p) for p in v] for k, v in sorted(points.items())},
         "sources": {k: v for k, v in sorted(sources.items())},
+        **({"probe": probe} if probe else {}),
     }
     Path(args.out).write_text(json.dumps(out, indent=1) + "\n")
     print(f"calibration of {len(points)} classes in {args.out}")

@@ -8,7 +8,16 @@ import sys
 import numpy as np
 import pytest
 
-from forcehet.study.costs import CostModel, fit_law, job_class, job_size, load_calibration
+from forcehet.study.costs import (
+    CostModel,
+    fit_law,
+    format_estimate,
+    job_class,
+    job_size,
+    load_calibration,
+    load_probe_reference,
+    matched_times,
+)
 from forcehet.study.plan import Job, jobs, scale
 
 
@@ -92,4 +101,57 @@ def test_cli_estimate_runs_nothing(tmp_path):
     )  # fmt: skip
     assert r.returncode == 0, r.stderr
     assert "total" in r.stdout and "A2" in r.stdout
+    assert not any(tmp_path.iterdir())
+
+
+def test_the_speed_factor_scales_both_totals_and_says_so():
+    model = CostModel({"i-min-weak": [(100, 0.1), (1000, 1.0)]})
+    work = [Job("a", "vacancies", {"cells": 9, "label": "C2"})] * 4
+    plain = model.estimate(work, workers=2)
+    slow = model.estimate(work, workers=2, speed_factor=2.5)
+    assert slow["cpu_seconds"] == plain["cpu_seconds"]  # the calibration's speed unchanged
+    assert slow["cpu_seconds_here"] == pytest.approx(2.5 * plain["cpu_seconds"], rel=1e-14)
+    assert slow["wall_seconds_here"] == pytest.approx(2.5 * plain["wall_seconds"], rel=1e-14)
+    assert "on this machine" in format_estimate(slow)
+    assert "on this machine" not in format_estimate(plain)
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="speed_factor"):
+            model.estimate(work, speed_factor=bad)
+
+
+def test_matched_times_pairs_medians_of_the_same_class_and_size():
+    here = {"A1": [(2048, 2.0), (2048, 4.0), (128, 1.0)], "glass": [(2048, 5.0)]}
+    there = {"A1": [(2048, 1.0), (2048, 1.0), (2048, 2.0), (16384, 9.0)]}
+    assert matched_times(here, there) == [("A1", 2048, 1.0, 3.0)]
+
+
+def test_the_probe_does_fixed_work_and_times_it():
+    from forcehet.relax.md import DEFAULT_DAMPING, run_md
+    from forcehet.study import speed_probe
+
+    start = speed_probe.probe_packing()
+    assert start.n == 15401 and start.phi == pytest.approx(0.742, rel=1e-12)
+    a = run_md(start, 5, damping=DEFAULT_DAMPING).packing
+    b = run_md(start, 5, damping=DEFAULT_DAMPING).packing
+    assert a == b and a != start  # the same work each time, and it moves the particles
+    assert speed_probe.probe_seconds(repeats=1) > 0
+    assert speed_probe.speed_factor(2.0, seconds=3.0) == pytest.approx(1.5)
+    with pytest.raises(ValueError, match="repeats"):
+        speed_probe.probe_seconds(repeats=0)
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="reference_seconds"):
+            speed_probe.speed_factor(bad, seconds=1.0)
+        with pytest.raises(ValueError, match="seconds"):
+            speed_probe.speed_factor(1.0, seconds=bad)
+
+
+def test_cli_estimate_probes_the_machine_unless_told_not_to(tmp_path):
+    argv = [sys.executable, "-m", "forcehet.cli", "reproduce", "--scale", "tiny", "--estimate",
+            "--out", str(tmp_path)]  # fmt: skip
+    probed = subprocess.run(argv, capture_output=True, text=True, timeout=120)
+    plain = subprocess.run([*argv, "--no-probe"], capture_output=True, text=True, timeout=120)
+    assert probed.returncode == 0 and plain.returncode == 0, probed.stderr + plain.stderr
+    assert load_probe_reference() is not None  # the shipped calibration has its reference
+    assert "on this machine" in probed.stdout and "calibration machine's speed" in probed.stdout
+    assert "on this machine" not in plain.stdout
     assert not any(tmp_path.iterdir())

@@ -1,7 +1,7 @@
 """The `forcehet` command line.
 
 forcehet reproduce --scale tiny|quick|paper|study|paths [--out DIR] [--workers N]
-                   [--estimate] [--scheduler ADDRESS] [--only PREFIX ...]
+                   [--estimate [--no-probe]] [--scheduler ADDRESS] [--only PREFIX ...]
 forcehet run PROTOCOL [options] | forcehet run --scene FILE.toml
 forcehet figures STORE [--out DIR]
 forcehet validate STORE [STORE ...] [--out FILE]
@@ -133,7 +133,10 @@ def _cmd_reproduce(args) -> int:
 
         store = Path(args.out) / STORE_NAME
         print(f"scale {args.scale}: the jobs not yet in {store}, by the cost model")
-        print(format_estimate(estimate(args.scale, store, workers=args.workers, only=args.only)))
+        est = estimate(
+            args.scale, store, workers=args.workers, only=args.only, probe=not args.no_probe
+        )
+        print(format_estimate(est))
         return 0
     if args.scheduler is not None:
         _check_scheduler(args.scheduler)
@@ -411,6 +414,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--estimate",
         action="store_true",
         help="print the predicted time per job class and in total (cost model), run nothing",
+    )
+    r.add_argument(
+        "--no-probe",
+        action="store_true",
+        help="with --estimate: skip the speed probe (about a second of MD) and give the times "
+        "at the calibration machine's speed only",
     )
     r.add_argument(
         "--scheduler", default=None, help="Dask scheduler address (needs dask[distributed])"

@@ -88,6 +88,17 @@ def _pile_relaxation(p: dict) -> str:
     return out
 
 
+def load_probe_reference(path=CALIBRATION) -> dict | None:
+    """The speed probe's record on the calibration's machine (forcehet.study.speed_probe):
+    {"seconds": processor seconds, "how": how it was measured}, or None if the calibration
+    has none."""
+    path = Path(path)
+    if not path.is_file():
+        return None
+    probe = json.loads(path.read_text()).get("probe")
+    return dict(probe) if probe else None
+
+
 def load_calibration(path=CALIBRATION) -> dict:
     """{class: [(N, cpu seconds), ...]} from a calibration file (empty if there is none)."""
     path = Path(path)
@@ -154,9 +165,12 @@ class CostModel:
         factor = int(job.params.get("steps", 1)) if "-steps" in cls and borrowed else 1
         return float(a * job_size(job) ** alpha * factor)
 
-    def estimate(self, jobs, workers: int = 1) -> dict:
+    def estimate(self, jobs, workers: int = 1, speed_factor: float | None = None) -> dict:
         """Per class: jobs, N, seconds each (median), total; and the totals: CPU seconds and a
-        wall-time bound on `workers` cores, max(total / workers, the longest job)."""
+        wall-time bound on `workers` cores, max(total / workers, the longest job), all at the
+        calibration machine's speed. With `speed_factor` (> 0, this machine's time over the
+        calibration's: forcehet.study.speed_probe) also the two totals on this machine
+        ("cpu_seconds_here", "wall_seconds_here")."""
         rows = defaultdict(lambda: {"jobs": 0, "n": set(), "seconds": []})
         for job in jobs:
             row = rows[job_class(job)]
@@ -178,13 +192,20 @@ class CostModel:
             }
         total = float(sum(r["seconds"] for r in table.values()))
         longest = max((max(r["seconds"]) for r in rows.values()), default=0.0)
-        return {
+        out = {
             "classes": table,
             "cpu_seconds": total,
             "workers": int(workers),
             "wall_seconds": max(total / max(1, workers), longest),
             "longest_job_seconds": float(longest),
         }
+        if speed_factor is not None:
+            if not 0 < speed_factor < np.inf:
+                raise ValueError(f"speed_factor must be in (0, inf), got {speed_factor}")
+            out["speed_factor"] = float(speed_factor)
+            out["cpu_seconds_here"] = total * speed_factor
+            out["wall_seconds_here"] = out["wall_seconds"] * speed_factor
+        return out
 
 
 def calibrate(stores) -> dict:
@@ -209,6 +230,19 @@ def calibrate(stores) -> dict:
     return dict(out)
 
 
+def matched_times(here: dict, calibration: dict) -> list:
+    """(class, N, the calibration's median CPU s, this machine's median CPU s) for every class
+    and size that both {class: [(N, s), ...]} hold."""
+    rows = []
+    for cls, points in sorted(here.items()):
+        for n in sorted({n for n, _ in points}):
+            there = [t for m, t in calibration.get(cls, []) if m == n]
+            if there:
+                mine = [t for m, t in points if m == n]
+                rows.append((cls, int(n), float(np.median(there)), float(np.median(mine))))
+    return rows
+
+
 def format_estimate(est: dict) -> str:
     """The estimate as a table for the terminal."""
     lines = [
@@ -225,7 +259,14 @@ def format_estimate(est: dict) -> str:
     lines.append(
         f"total {_hms(est['cpu_seconds'])} CPU; on {est['workers']} worker(s) at least "
         f"{_hms(est['wall_seconds'])} (longest job {_hms(est['longest_job_seconds'])})"
+        + (", at the calibration machine's speed" if "speed_factor" in est else "")
     )
+    if "speed_factor" in est:
+        lines.append(
+            f"on this machine (the speed probe takes {est['speed_factor']:.2f}x the "
+            f"calibration machine's time): total {_hms(est['cpu_seconds_here'])} CPU; on "
+            f"{est['workers']} worker(s) at least {_hms(est['wall_seconds_here'])}"
+        )
     return "\n".join(lines)
 
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from forcehet import __version__
-from forcehet.study.costs import CostModel
+from forcehet.study.costs import CostModel, load_probe_reference
 from forcehet.study.plan import jobs as plan_jobs
 from forcehet.study.plan import scale as get_scale
 from forcehet.study.plan import select
@@ -275,10 +275,14 @@ def reproduce(
         raise Interrupted(signum, total, total, out / STORE_NAME, drawing=True) from None
 
 
-def estimate(scale_name: str, store_path=None, *, workers: int = 1, only=None) -> dict:
+def estimate(
+    scale_name: str, store_path=None, *, workers: int = 1, only=None, probe: bool = True
+) -> dict:
     """The cost model's prediction for the jobs of a scale (those under the key prefixes
     `only`, if given: plan.select) that the store (if given and present) does not hold
-    yet, before anything runs (study.costs.CostModel.estimate)."""
+    yet, before anything runs (study.costs.CostModel.estimate). With `probe` and a
+    calibration that holds the speed probe's reference time, the probe runs here (about a
+    second, study.speed_probe) and the totals are also given at this machine's speed."""
     from forcehet.store.results import Store
 
     plan = plan_jobs(get_scale(scale_name))
@@ -288,4 +292,10 @@ def estimate(scale_name: str, store_path=None, *, workers: int = 1, only=None) -
         with Store(store_path, mode="r") as store:
             done_keys = {j.key for j in held(plan, store)}
         plan = [j for j in plan if j.key not in done_keys]
-    return CostModel().estimate(plan, workers=workers)
+    factor = None
+    reference = load_probe_reference() if probe else None
+    if reference is not None:
+        from forcehet.study.speed_probe import speed_factor
+
+        factor = speed_factor(float(reference["seconds"]))
+    return CostModel().estimate(plan, workers=workers, speed_factor=factor)
