@@ -23,7 +23,9 @@ reference is kept, unless --probe-reference-from STORE ... names stores made her
 jobs the calibration already holds (for example `forcehet reproduce --scale quick --only i ii
 amorphous`): then this machine's speed against the calibration's is the median, over the
 classes and sizes both hold, of the ratio of their median CPU times, and the reference is the
-probe's time here divided by it.
+probe's time here divided by it. The file's points are in the calibration machine's seconds:
+with a reference, what this run measures (its stores' records, its own MD runs) is divided
+by this machine's factor, and the sources say so.
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ import numpy as np
 from forcehet.study.costs import CALIBRATION, calibrate, job_class, job_size, matched_times
 from forcehet.study.jobs import run_job
 from forcehet.study.plan import QUENCH_FINISH_APART, Job
-from forcehet.study.speed_probe import PROBE_REPEATS, probe_seconds
+from forcehet.study.speed_probe import PROBE_REPEATS, probe_seconds, speed_factor
 
 TWICE = "docs/performance.md, sedimentation at twice the time step"
 #: (class, N, CPU s, source): measurements at the study's size from the docs.
@@ -86,8 +88,9 @@ def md_calibration_jobs() -> list:
     return jobs
 
 
-def probe_reference(stores, calibration: dict) -> dict:
-    """The speed probe's time on the calibration's machine, from stores made here of jobs it
+def probe_reference(stores, calibration: dict) -> tuple:
+    """(this machine's time over the calibration's, the probe's record {"seconds", "how"}):
+    its time on the calibration's machine, from stores made here of jobs the calibration
     holds and the probe run here (module docstring)."""
     rows = matched_times(calibrate(stores), calibration)
     if not rows:
@@ -102,7 +105,7 @@ def probe_reference(stores, calibration: dict) -> dict:
         f"this machine takes x{factor:.2f} (quartiles {q25:.2f}-{q75:.2f}, {ratios.size} class "
         f"sizes) the calibration's time; the probe {here:.3f} s here"
     )
-    return {
+    return factor, {
         "seconds": here / factor,
         "how": (
             f"probe {here:.4f} s (least of {PROBE_REPEATS}) on a machine that ran "
@@ -137,37 +140,42 @@ def main() -> None:
         earlier = json.loads(Path(args.add_to).read_text())
         probe = earlier.get("probe")
         replaced = {a[3] for a in ANCHORS}
-        if not args.no_md:
-            replaced.add("benchmark_costs.py run")
         for cls, pts in earlier["classes"].items():
             for point, source in zip(pts, earlier["sources"][cls]):
-                if source not in replaced:
+                own_run = source.startswith("benchmark_costs.py run")
+                if source not in replaced and not (own_run and not args.no_md):
                     points.setdefault(cls, []).append(tuple(point))
                     sources.setdefault(cls, []).append(source)
         made_by = f"{earlier['made_by']}; then {made_by} --add-to {args.add_to}"
+    # Points are kept in the calibration machine's seconds: with an earlier calibration that
+    # has the probe's reference, what this machine measures is divided by its speed factor.
+    factor = None
+    if args.probe_reference_from:
+        factor, probe = probe_reference(args.probe_reference_from, points)
+    elif args.add_to and probe:
+        factor = speed_factor(float(probe["seconds"]))
+        print(f"this machine: the speed probe takes x{factor:.2f} the calibration's time")
+    elif not args.add_to:
+        probe = {
+            "seconds": probe_seconds(),
+            "how": f"probe (least of {PROBE_REPEATS}) beside the calibration's stores",
+        }
+    here = "" if factor is None else f", scaled by 1/{factor:.3f} (speed probe)"
     for cls, pts in calibrate(args.stores).items():
-        points.setdefault(cls, []).extend(pts)
-        sources.setdefault(cls, []).extend(["store"] * len(pts))
+        points.setdefault(cls, []).extend((n, t / (factor or 1.0)) for n, t in pts)
+        sources.setdefault(cls, []).extend([f"store{here}"] * len(pts))
     if not args.no_md:
         for job in md_calibration_jobs():
             t0 = time.process_time()
             run_job(job)
             seconds = time.process_time() - t0
             cls = job_class(job)
-            points.setdefault(cls, []).append((job_size(job), seconds))
-            sources.setdefault(cls, []).append("benchmark_costs.py run")
+            points.setdefault(cls, []).append((job_size(job), seconds / (factor or 1.0)))
+            sources.setdefault(cls, []).append(f"benchmark_costs.py run{here}")
             print(f"{job.key}: {seconds:.2f} CPU s ({cls})", flush=True)
     for cls, n, seconds, source in ANCHORS:
         points.setdefault(cls, []).append((n, seconds))
         sources.setdefault(cls, []).append(source)
-    if args.probe_reference_from:
-        probe = probe_reference(args.probe_reference_from, points)
-    elif not args.add_to:
-        seconds = probe_seconds()
-        probe = {
-            "seconds": seconds,
-            "how": f"probe (least of {PROBE_REPEATS}) beside the calibration's stores",
-        }
     out = {
         "made_by": " ".join(
             [made_by, *(["--stores", *args.stores] if args.stores else [])]

@@ -418,7 +418,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--no-probe",
         action="store_true",
-        help="with --estimate: skip the speed probe (about a second of MD) and give the times "
+        help="with --estimate: skip the speed probe (about 1.5 s of MD) and give the times "
         "at the calibration machine's speed only",
     )
     r.add_argument(

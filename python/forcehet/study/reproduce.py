@@ -281,8 +281,8 @@ def estimate(
     """The cost model's prediction for the jobs of a scale (those under the key prefixes
     `only`, if given: plan.select) that the store (if given and present) does not hold
     yet, before anything runs (study.costs.CostModel.estimate). With `probe` and a
-    calibration that holds the speed probe's reference time, the probe runs here (about a
-    second, study.speed_probe) and the totals are also given at this machine's speed."""
+    calibration that holds the speed probe's reference time, the probe runs here (about 1.5
+    s, study.speed_probe) and the totals are also given at this machine's speed."""
     from forcehet.store.results import Store
 
     plan = plan_jobs(get_scale(scale_name))

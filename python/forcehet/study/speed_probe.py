@@ -35,7 +35,7 @@ PROBE_SEED = 0
 #: Damped-MD steps the probe runs.
 PROBE_STEPS = 150
 #: Repeats of the probe; the least time counts (it is the one least disturbed).
-PROBE_REPEATS = 3
+PROBE_REPEATS = 5
 
 
 def probe_packing():
