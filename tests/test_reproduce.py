@@ -139,3 +139,61 @@ def test_a_record_made_with_the_same_parameters_is_skipped(tiny_run):
     plan = jobs(scale("tiny"))
     with Store(out / STORE_NAME, mode="r") as store:
         assert [j.key for j in held(plan, store)] == [j.key for j in plan]
+
+
+class _Bar:
+    """A progress bar that keeps what it was told."""
+
+    disable = False
+
+    def __init__(self):
+        self.steps, self.postfix = [], None
+
+    def update(self, step):
+        self.steps.append(step)
+
+    def set_postfix_str(self, text):
+        self.postfix = text
+
+
+def test_the_bar_credits_a_running_job_up_to_its_prediction_and_the_rest_when_it_ends(
+    monkeypatch,
+):
+    import time
+
+    from forcehet.study.reproduce import _RunningCredit
+
+    monkeypatch.setattr(_RunningCredit, "TICK", 0.005)
+    bar = _Bar()
+    # a very fast machine: each running job reaches its cap within a tick
+    running = _RunningCredit(bar, ["a", "b"], {"a": 10.0, "b": 100.0}, slots=1, speed=1e-9)
+    try:
+        deadline = time.monotonic() + 10
+        while sum(bar.steps) < 9.5 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert sum(bar.steps) == pytest.approx(9.5)  # a, capped; b has not started
+        running.finished("a")
+        assert sum(bar.steps) == pytest.approx(10.0) and bar.postfix == "a"
+        while sum(bar.steps) < 105.0 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert sum(bar.steps) == pytest.approx(10.0 + 95.0)
+        running.finished("b")
+    finally:
+        running.close()
+    assert sum(bar.steps) == pytest.approx(110.0)  # every prediction counted once
+    assert min(bar.steps) > 0
+
+
+def test_without_slots_only_ends_move_the_bar(monkeypatch):
+    import time
+
+    from forcehet.study.reproduce import _RunningCredit
+
+    monkeypatch.setattr(_RunningCredit, "TICK", 0.005)
+    bar = _Bar()
+    running = _RunningCredit(bar, ["a"], {"a": 10.0}, slots=0, speed=1e-9)
+    time.sleep(0.05)
+    assert bar.steps == []
+    running.finished("a")
+    running.close()
+    assert bar.steps == [10.0]

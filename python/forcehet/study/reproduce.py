@@ -63,15 +63,92 @@ def held(plan, store) -> list:
     return out
 
 
+#: A run predicted to take longer than this (calibration CPU s) runs the speed probe first,
+#: so that its progress bar credits running jobs at this machine's speed.
+PROBE_ABOVE = 600.0
+
+
+def _speed(total: float) -> float:
+    """This machine's time over the calibration's (study.speed_probe) for a run of `total`
+    predicted seconds; 1 for a short run or a calibration without the probe's reference."""
+    reference = load_probe_reference()
+    if total < PROBE_ABOVE or reference is None:
+        return 1.0
+    from forcehet.study.speed_probe import speed_factor
+
+    factor = speed_factor(float(reference["seconds"]))
+    log.info("the speed probe takes %.2fx the calibration machine's time here", factor)
+    return factor
+
+
 def _progress(total: float, quiet: bool, desc: str):
     from tqdm import tqdm
 
     # The bar counts predicted CPU seconds (study.costs), so its rate and ETA follow the cost
     # model rather than treating a crystal quench and a sedimentation alike.
     return tqdm(
-        total=round(total, 1), desc=desc, disable=quiet, unit="cost-s", smoothing=0.1,
+        total=total, desc=desc, disable=quiet, unit="cost-s", smoothing=0.1,
         bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} predicted s [{elapsed}<{remaining}{postfix}]",
     )  # fmt: skip
+
+
+class _RunningCredit:
+    """Moves the progress bar while jobs run, not only when one ends.
+
+    The bar counts predicted seconds (study.costs). A job still running is credited the wall
+    time it has run, converted to the calibration machine's seconds by `speed` (this
+    machine's time over the calibration's), up to CAP of its prediction; when it ends, the
+    rest of its prediction is added. The running jobs are taken to be the first `slots`
+    unfinished ones in the order they were handed out (a process pool starts them in that
+    order); with no slots (a Dask cluster, whose schedule is its own) only ends count.
+    """
+
+    CAP = 0.95
+    TICK = 2.0  # seconds between the bar's updates
+
+    def __init__(self, bar, order: list, predicted: dict, slots: int, speed: float = 1.0):
+        self.bar, self.predicted, self.speed = bar, predicted, max(float(speed), 1e-12)
+        self.waiting = list(order)
+        self.slots = max(0, int(slots))
+        self.started: dict = {}
+        self.credited: dict = {}
+        self.lock = threading.Lock()
+        self.stop = threading.Event()
+        self._start_next(time.monotonic())
+        self.thread = None
+        if not getattr(bar, "disable", False):
+            self.thread = threading.Thread(target=self._run, name="reproduce-progress", daemon=True)
+            self.thread.start()
+
+    def _start_next(self, now: float) -> None:
+        while self.waiting and len(self.started) < self.slots:
+            self.started[self.waiting.pop(0)] = now
+
+    def _run(self) -> None:
+        while not self.stop.wait(self.TICK):
+            with self.lock:
+                now = time.monotonic()
+                for key, t0 in self.started.items():
+                    due = min((now - t0) / self.speed, self.CAP * self.predicted[key])
+                    step = due - self.credited.get(key, 0.0)
+                    if step > 0:
+                        self.credited[key] = due
+                        self.bar.update(step)
+
+    def finished(self, key: str) -> None:
+        """Job `key` has ended: the rest of its prediction goes to the bar."""
+        with self.lock:
+            self.bar.update(self.predicted[key] - self.credited.pop(key, 0.0))
+            self.bar.set_postfix_str(key)
+            self.started.pop(key, None)
+            if key in self.waiting:  # ended out of the assumed order
+                self.waiting.remove(key)
+            self._start_next(time.monotonic())
+
+    def close(self) -> None:
+        self.stop.set()
+        if self.thread is not None:
+            self.thread.join()
 
 
 class Interrupted(BaseException):
@@ -179,12 +256,22 @@ def compute(
         costs = CostModel()
         predicted = {j.key: costs.predict(j) for j in todo}
         todo = run_order(get_scale(scale_name), todo, predicted)
+        total = sum(predicted.values())
+        speed = _speed(total) if not quiet else 1.0
         log.info(
-            "%d configurations to compute, about %.0f CPU s by the cost model",
+            "%d configurations to compute, about %.0f CPU s by the cost model%s",
             len(todo),
-            sum(predicted.values()),
+            total,
+            f" ({total * speed:.0f} s at this machine's speed)" if speed != 1.0 else "",
         )
-        bar = _progress(sum(predicted.values()), quiet, f"reproduce {scale_name}")
+        bar = _progress(total, quiet, f"reproduce {scale_name}")
+        running = _RunningCredit(
+            bar,
+            [j.key for j in todo],
+            predicted,
+            slots=0 if scheduler is not None else min(workers, len(todo)),
+            speed=speed,
+        )
         done = 0
         try:
             with contextlib.closing(
@@ -209,12 +296,12 @@ def compute(
                             "stopped"
                         ) from err
                     done += 1
-                    bar.update(predicted[job.key])
-                    bar.set_postfix_str(job.key)
+                    running.finished(job.key)
         except (KeyboardInterrupt, Terminated) as stop:
             signum = getattr(stop, "signum", signal.SIGINT)
             raise Interrupted(signum, before + done, len(plan), store_path) from None
         finally:
+            running.close()
             bar.close()
     return done
 
