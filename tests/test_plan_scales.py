@@ -71,13 +71,16 @@ def test_paper_scale_keeps_fig8():
     assert {"fig8/glass/seed0", "fig8/melted/seed0"} <= keys
 
 
-def test_paper_scale_finishes_only_protocol_ii_quenches_by_cg_with_rattlers_apart():
+def test_paper_scale_finishes_its_quenches_by_cg_with_rattlers_apart():
     md = [j for j in jobs(PAPER) if j.params.get("method") == "md"]
     assert len(md) == 2 * 2 * len(LABELS)
     assert QUENCH_FINISH_APART == {**QUENCH_FINISH, "rattlers": "apart"}
     for j in md:
         finished = {k: j.params[k] for k in QUENCH_FINISH_APART if k in j.params}
-        assert finished == (QUENCH_FINISH_APART if j.kind == "bidisperse" else {}), j.key
+        assert finished == QUENCH_FINISH_APART, j.key
+    # the scales without MD variants have no finished quench anywhere
+    for name in ("tiny", "quick", "study"):
+        assert not any("finish" in j.params for j in jobs(scale(name))), name
     assert {j.key.split("/")[0] for j in md} == {"i-md", "ii-md"}
 
 

@@ -144,10 +144,11 @@ PAPER = Scale(
     glass_n=32000,
     melt_cells=20,
     md_variants=True,
-    # protocol (ii) only: there the finished quench ends on the quench's own backbone and
-    # is far cheaper; protocol (i) at strong disorder still rearranges below 1e-3 <F>
+    # both protocols: protocol (ii)'s finished quench ends on the quench's own backbone at a
+    # fraction of the cost; protocol (i)'s at strong disorder may end in a nearby minimum
+    # but gives the quench's ensemble, and at N = 256,000 its damped tail is most of the run
     # (docs/performance.md, "Quenches finished by a minimiser")
-    md_finish=("ii",),
+    md_finish=("i", "ii"),
     # twice the MD's default step, at half the cost: the piles' phi, z and P(f) agree with
     # those at half the default step within the bounds measured in docs/performance.md
     # ("Sedimentation at twice the time step"), as closely as the default's own do
