@@ -12,7 +12,8 @@ the smaller scales, each record of which keeps its CPU time). A class measured a
 only scales linearly in N; a class never measured borrows the nearest class's law (the class
 without its modes, then without its steps, then FALLBACK) and the estimate says so.
 Predictions beyond the measured sizes are extrapolations: the estimate reports the largest N
-each class was measured at.
+each class was measured at. The seconds are the calibration machine's; the speed probe
+(forcehet.study.speed_probe) converts the totals to the machine the estimate runs on.
 """
 
 from __future__ import annotations
