@@ -71,14 +71,22 @@ PROBE_ABOVE = 600.0
 def _speed(total: float) -> float:
     """This machine's time over the calibration's (study.speed_probe) for a run of `total`
     predicted seconds; 1 for a short run or a calibration without the probe's reference."""
-    reference = load_probe_reference()
-    if total < PROBE_ABOVE or reference is None:
+    factor = _probe_factor() if total >= PROBE_ABOVE else None
+    if factor is None:
         return 1.0
-    from forcehet.study.speed_probe import speed_factor
-
-    factor = speed_factor(float(reference["seconds"]))
     log.info("the speed probe takes %.2fx the calibration machine's time here", factor)
     return factor
+
+
+def _probe_factor() -> float | None:
+    """This machine's time over the calibration machine's, by the speed probe run now
+    (about 1.5 s, study.speed_probe); None if the calibration holds no probe reference."""
+    reference = load_probe_reference()
+    if reference is None:
+        return None
+    from forcehet.study.speed_probe import speed_factor
+
+    return speed_factor(float(reference["seconds"]))
 
 
 def _progress(total: float, quiet: bool, desc: str):
@@ -379,10 +387,5 @@ def estimate(
         with Store(store_path, mode="r") as store:
             done_keys = {j.key for j in held(plan, store)}
         plan = [j for j in plan if j.key not in done_keys]
-    factor = None
-    reference = load_probe_reference() if probe else None
-    if reference is not None:
-        from forcehet.study.speed_probe import speed_factor
-
-        factor = speed_factor(float(reference["seconds"]))
+    factor = _probe_factor() if probe else None
     return CostModel().estimate(plan, workers=workers, speed_factor=factor)
