@@ -5,14 +5,16 @@ number and the std of f = F / <F> of its bulk), seed by seed, so that the differ
 the two relaxations can be set against the spread over seeds.
 
     PYTHONPATH=python python3 benchmarks/benchmark_sediment_finish.py [--cells 8 8 12]
-        [--labels C9 C12 GA] [--seeds 0 1 2] [--settle 0.1] [--finish fire] [--from-start]
-        [--dt 0.05 0.2] [--summarise FILE ...]
+        [--labels C9 C12 GA] [--seeds 0 1 2] [--settle 0.1 ...] [--finish fire] [--from-start]
+        [--dt 0.05 0.2] [--md-dt 0.2] [--summarise FILE ...]
 
 With --from-start the second relaxation is the minimiser alone under gravity from the start
 (sediment(method=...)), with no damped MD; with --dt DT [DT ...] it is the same damped MD at
 each time step DT (sqrt(m/k)) besides the default, every one from the same removal and
-start. A summary per label ends the output (means and spreads over the seeds, and paired
-tests between every two relaxations).
+start. --md-dt sets the damped MD's time step of every relaxation (the reference and the
+finished ones; default: the MD's default step), and several --settle values finish the same
+start at each of them. A summary per label ends the output (means and spreads over the
+seeds, and paired tests between every two relaxations).
 
 Label GA is the amorphous deposition (sediment_amorphous of the same column). Each finished
 row also says whether it ends in MD's own minimum: the largest displacement of a particle
@@ -71,8 +73,9 @@ def one(
             if start
             else ("md" if dt is None else f"md, dt {dt:g}")
             if settle is None
-            else f"md to {settle:g} <F>, then {finish}"
+            else f"md{'' if dt is None else f' (dt {dt:g})'} to {settle:g} <F>, then {finish}"
         ),
+        "dt": dt,
         "n": int(r.packing.n),
         "md_steps": r.details["md_steps"],
         "finish_steps": r.details["finish_steps"],
@@ -160,7 +163,13 @@ def main() -> None:
     ap.add_argument("--cells", nargs=3, type=int, default=[8, 8, 12])
     ap.add_argument("--labels", nargs="+", default=["C9", "C12"])
     ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
-    ap.add_argument("--settle", type=float, default=0.1)
+    ap.add_argument(
+        "--settle",
+        type=float,
+        nargs="+",
+        default=[0.1],
+        help="settle_ftol of the finished relaxations, one each",
+    )
     ap.add_argument("--finish", default="fire", help="the minimiser after the MD")
     ap.add_argument(
         "--from-start",
@@ -173,6 +182,12 @@ def main() -> None:
         nargs="+",
         default=None,
         help="compare with damped MD alone at each of these time steps (sqrt(m/k))",
+    )
+    ap.add_argument(
+        "--md-dt",
+        type=float,
+        default=None,
+        help="the damped MD's time step (sqrt(m/k)) in every relaxation (default: the MD's own)",
     )
     ap.add_argument(
         "--summarise",
@@ -188,14 +203,17 @@ def main() -> None:
     rows = []
     for label in args.labels:
         for seed in args.seeds:
-            md, f_md, p_md = one(args.cells, label, seed, None)
+            md, f_md, p_md = one(args.cells, label, seed, None, dt=args.md_dt)
             rows.append(md)
             print(json.dumps(md), flush=True)
             if args.dt is not None:
                 others = [one(args.cells, label, seed, None, dt=dt) for dt in args.dt]
+            elif args.from_start:
+                others = [one(args.cells, label, seed, None, args.finish, start=True)]
             else:
                 others = [
-                    one(args.cells, label, seed, args.settle, args.finish, start=args.from_start)
+                    one(args.cells, label, seed, settle, args.finish, dt=args.md_dt)
+                    for settle in args.settle
                 ]
             for fin, f_fin, p_fin in others:
                 fin["ks_to_md"] = float(ks_2samp(f_md, f_fin).statistic)
@@ -209,6 +227,7 @@ def main() -> None:
         "finish": args.finish,
         "from_start": args.from_start,
         "dt": args.dt,
+        "md_dt": args.md_dt,
         "load": os.getloadavg(),
     }
     name = (
