@@ -197,3 +197,28 @@ def test_without_slots_only_ends_move_the_bar(monkeypatch):
     running.finished("a")
     running.close()
     assert bar.steps == [10.0]
+
+
+def test_a_signal_during_a_write_counts_the_record_it_lets_finish(tmp_path, monkeypatch):
+    # SIGINT arriving while a record is written acts once it is stored: the record is kept and
+    # the interruption counts it, so the one line the user reads matches the store.
+    import signal
+
+    from forcehet.store.results import Store
+    from forcehet.study.reproduce import Interrupted, compute
+
+    write = Store.write
+
+    def write_then_signal(self, key, **record):
+        signal.raise_signal(signal.SIGINT)  # deferred by the write's block
+        return write(self, key, **record)
+
+    monkeypatch.setattr(Store, "write", write_then_signal)
+    store = tmp_path / STORE_NAME
+    with pytest.raises(Interrupted) as stop:
+        compute(store, "tiny", workers=1, quiet=True, only=["i/C11/", "fcc/"])
+    assert stop.value.signum == signal.SIGINT
+    with Store(store, mode="r") as s:
+        assert len(s) == 1
+    assert (stop.value.stored, stop.value.total) == (1, 3)
+    assert "interrupted: 1 of 3 configurations stored" in str(stop.value)

@@ -296,6 +296,9 @@ def compute(
                                 relaxation=rec["relaxation"],
                                 metadata={**rec["metadata"], "scale": scale_name},
                             )
+                            # counted inside the block: a signal deferred by it acts after
+                            # the record is both stored and counted
+                            done += 1
                     except Exception as err:
                         raise WriteFailed(
                             f"{store_path}: cannot store {job.key}: "
@@ -303,7 +306,6 @@ def compute(
                             f"{before + done} of {len(plan)} configurations stored, the run "
                             "stopped"
                         ) from err
-                    done += 1
                     running.finished(job.key)
         except (KeyboardInterrupt, Terminated) as stop:
             signum = getattr(stop, "signum", signal.SIGINT)
