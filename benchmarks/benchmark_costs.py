@@ -25,7 +25,10 @@ amorphous`): then this machine's speed against the calibration's is the median, 
 classes and sizes both hold, of the ratio of their median CPU times, and the reference is the
 probe's time here divided by it. The file's points are in the calibration machine's seconds:
 with a reference, what this run measures (its stores' records, its own MD runs) is divided
-by this machine's factor, and the sources say so.
+by this machine's factor, and the sources say so. --speed-factor X gives that factor instead
+of the probe, for stores made while the machine's speed was measured otherwise (the same
+work timed here and in the calibration): the probe measures the moment it runs, not the
+hours a store took.
 """
 
 from __future__ import annotations
@@ -130,7 +133,16 @@ def main() -> None:
         default=None,
         help="stores made here of jobs the calibration holds: derive the probe's reference",
     )
+    ap.add_argument(
+        "--speed-factor",
+        type=float,
+        default=None,
+        help="with --add-to: this machine's time over the calibration's, measured otherwise "
+        "(e.g. the same job's steps here and in the calibration), instead of the speed probe",
+    )
     args = ap.parse_args()
+    if args.speed_factor is not None and not (args.add_to and 0 < args.speed_factor < np.inf):
+        raise SystemExit("--speed-factor: a factor in (0, inf), with --add-to")
 
     points: dict = {}
     sources: dict = {}
@@ -149,8 +161,10 @@ def main() -> None:
         made_by = f"{earlier['made_by']}; then {made_by} --add-to {args.add_to}"
     # Points are kept in the calibration machine's seconds: with an earlier calibration that
     # has the probe's reference, what this machine measures is divided by its speed factor.
-    factor = None
-    if args.probe_reference_from:
+    factor, how = None, "speed probe"
+    if args.speed_factor is not None:
+        factor, how = args.speed_factor, "given"
+    elif args.probe_reference_from:
         factor, probe = probe_reference(args.probe_reference_from, points)
     elif args.add_to and probe:
         factor = speed_factor(float(probe["seconds"]))
@@ -160,7 +174,7 @@ def main() -> None:
             "seconds": probe_seconds(),
             "how": f"probe (least of {PROBE_REPEATS}) beside the calibration's stores",
         }
-    here = "" if factor is None else f", scaled by 1/{factor:.3f} (speed probe)"
+    here = "" if factor is None else f", scaled by 1/{factor:.3f} ({how})"
     for cls, pts in calibrate(args.stores).items():
         points.setdefault(cls, []).extend((n, t / (factor or 1.0)) for n, t in pts)
         sources.setdefault(cls, []).extend([f"store{here}"] * len(pts))
@@ -185,6 +199,7 @@ def main() -> None:
                 if args.probe_reference_from
                 else []
             )
+            + ([f"--speed-factor {args.speed_factor:g}"] if args.speed_factor is not None else [])
         ),
         "time_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "load_average": os.getloadavg()[0],

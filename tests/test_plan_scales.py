@@ -13,6 +13,7 @@ from forcehet.study.plan import (
     PAPER,
     PATHS,
     PATHS_SCALE,
+    PILE_FINISH,
     QUENCH_FINISH,
     QUENCH_FINISH_APART,
     SCALES,
@@ -90,6 +91,19 @@ def test_only_the_paper_scale_sediments_at_its_own_time_step():
     assert {j.params["dt"] for j in piles} == {PAPER.sediment_dt}
     others = [j for name in SCALES if name != "paper" for j in jobs(scale(name))]
     assert not [j.key for j in others if "dt" in j.params]
+
+
+def test_paper_scale_finishes_the_amorphous_deposition_by_cg_only():
+    piles = [j for j in jobs(PAPER) if j.kind in ("sediment", "sediment_amorphous")]
+    finished = [j for j in piles if "finish" in j.params]
+    assert {j.key for j in finished} == {f"iii/GA/seed{s}" for s in range(PAPER.sediment_seeds)}
+    for j in finished:
+        assert {k: j.params[k] for k in PILE_FINISH} == PILE_FINISH
+        assert j.params["dt"] == PAPER.sediment_dt  # the damped MD before CG keeps the step
+    # protocol (iii)'s piles run their damped MD until static, and no other scale finishes one
+    assert not [j.key for j in piles if j.kind == "sediment" and "settle_ftol" in j.params]
+    others = [j for name in SCALES if name != "paper" for j in jobs(scale(name))]
+    assert not [j.key for j in others if j.kind.startswith("sediment") and "finish" in j.params]
 
 
 def test_paths_scale_every_protocol_label_path_and_seed():

@@ -87,6 +87,9 @@ class Scale:
     #: time step (sqrt(m/k)) of the sedimented piles' damped MD (protocol (iii) and GA);
     #: None for the MD's default
     sediment_dt: float | None = None
+    #: the piles (protocol (iii) labels, "GA" for the amorphous deposition) whose damped MD
+    #: is finished by a minimiser under gravity (PILE_FINISH) instead of run until static
+    pile_finish: tuple = ()
 
     @property
     def n(self) -> int:
@@ -153,6 +156,10 @@ PAPER = Scale(
     # those at half the default step within the bounds measured in docs/performance.md
     # ("Sedimentation at twice the time step"), as closely as the default's own do
     sediment_dt=0.2,
+    # GA's deposition finished by CG once its largest force is 1e-3 of the mean: often the
+    # damped MD's own minimum, else a nearby one, with the damped MD's phi, z and P(f) within
+    # the bounds measured in docs/performance.md ("The amorphous deposition finished by CG")
+    pile_finish=("GA",),
 )
 
 
@@ -183,6 +190,10 @@ QUENCH_FINISH = {"finish": "cg", "settle_ftol": 1e-3}
 #: same minimum, and at N = 256,000 the rattlers no longer hold CG's tail
 #: (docs/performance.md, "Rattlers apart").
 QUENCH_FINISH_APART = {**QUENCH_FINISH, "rattlers": "apart"}
+
+#: A sedimentation finished by CG under gravity: the damped MD deposits the pile until its
+#: largest force is 1e-3 of the mean contact force, CG relaxes the rest of the way to static.
+PILE_FINISH = {"finish": "cg", "settle_ftol": 1e-3}
 
 #: Relaxation paths of the bistability study: key segment -> (method, removal steps, further
 #: protocol options). "md" is quenched (damped) molecular dynamics, "md-cg" the same finished
@@ -365,7 +376,13 @@ def _figure_jobs(s: Scale) -> list:
                 Job(
                     f"iii/{label}/seed{seed}",
                     "sediment",
-                    {"cells": s.sediment_cells, "label": label, "seed": seed, **pile_dt},
+                    {
+                        "cells": s.sediment_cells,
+                        "label": label,
+                        "seed": seed,
+                        **pile_dt,
+                        **(PILE_FINISH if label in s.pile_finish else {}),
+                    },
                 )
             )
     for seed in range(s.sediment_seeds):
@@ -373,7 +390,12 @@ def _figure_jobs(s: Scale) -> list:
             Job(
                 f"iii/GA/seed{seed}",
                 "sediment_amorphous",
-                {"cells": s.sediment_cells, "seed": seed, **pile_dt},
+                {
+                    "cells": s.sediment_cells,
+                    "seed": seed,
+                    **pile_dt,
+                    **(PILE_FINISH if "GA" in s.pile_finish else {}),
+                },
             )
         )
     out.append(Job("fig8/glass/seed0", "glass", {"n": s.glass_n, "seed": 0}))
