@@ -30,13 +30,8 @@ from pathlib import Path
 import numpy as np
 
 from _compare import same_minimum
-from benchmark_sediment_finish import read_rows, summary
-from forcehet.protocols.sedimentation import (
-    _relax,
-    sediment,
-    sediment_amorphous,
-    window_statistics,
-)
+from benchmark_sediment_finish import pile_statistics, read_rows, summary
+from forcehet.protocols.sedimentation import _relax, sediment, sediment_amorphous
 from forcehet.system import Packing
 from forcehet.system.model import as_model
 
@@ -106,7 +101,6 @@ def finish(state: Path, method: str, ftol: float, log_every: int) -> tuple:
         method=method,
     )
     cpu = time.process_time() - c0
-    w = window_statistics(r)
     row = {
         "finisher": method,
         "n": int(p.n),
@@ -115,11 +109,7 @@ def finish(state: Path, method: str, ftol: float, log_every: int) -> tuple:
         "iterations": int(r.minimization.steps),
         "evaluations": int(r.minimization.evaluations),
         "cpu_seconds": cpu,
-        "converged": bool(r.minimization.converged),
-        "phi_bulk": r.details["phi_bulk"],
-        "z_mean": float(w["z"].mean()),
-        "f_std": float(np.std(w["f"])),
-        "rattler_fraction": float(w["rattler_fraction"]),
+        **pile_statistics(r),
     }
     return row, r.packing
 

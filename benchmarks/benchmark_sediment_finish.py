@@ -80,13 +80,23 @@ def one(
         "md_steps": r.details["md_steps"],
         "finish_steps": r.details["finish_steps"],
         "cpu_seconds": cpu,
+        **pile_statistics(r, w),
+    }
+    return row, w["f"], r.packing
+
+
+def pile_statistics(r, w=None) -> dict:
+    """Whether the relaxation of sedimentation result r converged, phi in its depth window,
+    and the mean contact number, std of f = F / <F> and rattler fraction of its bulk (w: its
+    window_statistics, computed when None)."""
+    w = window_statistics(r) if w is None else w
+    return {
         "converged": bool(r.minimization.converged),
         "phi_bulk": r.details["phi_bulk"],
         "z_mean": float(w["z"].mean()),
         "f_std": float(np.std(w["f"])),
         "rattler_fraction": float(w["rattler_fraction"]),
     }
-    return row, w["f"], r.packing
 
 
 def summary(rows) -> str:
