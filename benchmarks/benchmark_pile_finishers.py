@@ -126,20 +126,17 @@ def as_relaxation_row(row: dict) -> dict:
 
 def summarise(files) -> str:
     """benchmark_sediment_finish.py's summary over its rows and this script's in files."""
-    rows = []
+    first: dict = {}  # a relaxation of a seed in two files (CG rerun from a state): once
     for name in files:
         lines = Path(name).read_text().splitlines()
-        if any(line.startswith('{"finisher"') and '"iterations"' in line for line in lines):
-            rows += [
-                as_relaxation_row(json.loads(line))
-                for line in lines
-                if line.startswith('{"finisher"') and '"iterations"' in line
-            ]
-        else:
-            rows += read_rows([name])
-    # a relaxation of a seed found in two files (CG rerun from a saved state, say) once
-    rows = list({(r["label"], r["seed"], r["relaxation"]): r for r in reversed(rows)}.values())
-    rows.reverse()
+        mine = [
+            as_relaxation_row(json.loads(line))
+            for line in lines
+            if line.startswith('{"finisher"') and '"iterations"' in line
+        ]
+        for r in mine or read_rows([name]):
+            first.setdefault((r["label"], r["seed"], r["relaxation"]), r)
+    rows = list(first.values())
     return summary(rows) + "\n\n" + "\n".join(same_statistics(rows))
 
 
