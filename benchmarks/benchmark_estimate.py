@@ -42,7 +42,6 @@ def measured_jobs(path) -> list:
             if meta.get("cpu_time") is None:
                 continue
             relaxation = store.relaxation_of(key) or {}
-            provenance = meta.get("provenance") or {}
             rows.append(
                 {
                     "key": key,
@@ -50,7 +49,7 @@ def measured_jobs(path) -> list:
                     "params": dict(meta.get("params") or {}),
                     "cpu_s": float(meta["cpu_time"]),
                     "wall_s": float(meta.get("wall_time", np.nan)),
-                    "time_utc": meta.get("time_utc", provenance.get("time_utc")),
+                    "time_utc": meta.get("time_utc"),
                     "stopped_by": relaxation.get("stopped_by"),
                 }
             )
