@@ -62,6 +62,7 @@ void NeighborList::build(ConstPositionsRef x, ConstVectorRef radii, const Box& b
   reference_ = x;
   pairs_.clear();
   t_ready_ = false;
+  span_plan_.spans = 0;
   ++builds_;
   if (n == 0) return;
 
@@ -415,6 +416,37 @@ void NeighborList::prepare_partner_index() const {
       t_row_[t] = i;
     }
   t_ready_ = true;
+}
+
+const NeighborList::SpanPlan& NeighborList::prepare_spans(int spans) const {
+  SpanPlan& plan = span_plan_;
+  if (plan.spans == spans) return plan;
+  const long n = static_cast<long>(unshifted_end_.size());
+  const long nb = block_count(n);
+  plan.spans = spans;
+  plan.begin.resize(static_cast<std::size_t>(spans) + 1);
+  for (int s = 0; s <= spans; ++s) plan.begin[s] = std::min(n, (nb * s / spans) * kBlock);
+  // A particle is added to at once by its own span unless a row of an earlier span lists it
+  // (partners follow their row: j >= i, so earlier spans are the only other writers).
+  plan.owner.resize(static_cast<std::size_t>(n));
+  for (int s = 0; s < spans; ++s)
+    for (long i = plan.begin[s]; i < plan.begin[s + 1]; ++i) plan.owner[i] = s;
+  for (int s = 0; s < spans; ++s)
+    for (long k = first_[plan.begin[s]]; k < first_[plan.begin[s + 1]]; ++k) {
+      const int j = partner_[k];
+      if (plan.owner[j] > s) plan.owner[j] = -1;
+    }
+  plan.deferred_first.assign(static_cast<std::size_t>(spans) + 1, 0);
+  for (int s = 0; s < spans; ++s) {
+    long count = 0;
+    for (long i = plan.begin[s]; i < plan.begin[s + 1]; ++i) {
+      count += plan.owner[i] != s;  // the row's own sum
+      for (int k = first_[i]; k < first_[i + 1]; ++k) count += plan.owner[partner_[k]] != s;
+    }
+    plan.deferred_first[s + 1] = plan.deferred_first[s] + count;
+  }
+  plan.entries = static_cast<long>(partner_.size());
+  return plan;
 }
 
 std::vector<Pair> brute_force_pairs(ConstPositionsRef x, ConstVectorRef radii, const Box& box,

@@ -1,10 +1,15 @@
 // The thread pool behind threads.hpp's loops.
 //
-// A job is a count of blocks, a shared claim counter and a done counter. The caller posts it,
-// wakes the helpers it wants, and claims blocks itself; a helper claims blocks until none are
-// left. The caller returns once every block is done: a helper that wakes after the last block
-// was claimed finds nothing and touches only the job's counters, which live as long as
-// anyone holds the job (a shared pointer), never the caller's body.
+// A job is a count of blocks, split into one contiguous range per participant (the caller and
+// the helpers it wants), each with its own claim counter, and a done counter. The caller posts
+// it, wakes the helpers and claims the blocks of its range; a helper claims those of its own.
+// Whoever runs out takes the blocks left in the other ranges, so a helper that gets no core
+// costs nothing. The same block goes to the same thread from one loop to the next while
+// each keeps up: the data of a block stays in that core's cache between the force loop and
+// the vector passes, which otherwise move between the cores at every step. The caller returns once
+// every block is done: a helper that wakes after the last block was claimed finds nothing and
+// touches only the job's counters, which live as long as anyone holds the job (a shared pointer),
+// never the caller's body.
 #include "forcehet/threads.hpp"
 
 #include "forcehet/types.hpp"
@@ -46,13 +51,19 @@ inline void cpu_relax() {
 #endif
 }
 
+// One participant's blocks [next, end), on a cache line of its own: each is claimed often.
+struct alignas(64) Range {
+  std::atomic<long> next{0};
+  long end = 0;
+};
+
 struct Job {
   long blocks = 0;
-  int helpers = 0;  // helpers 0 .. helpers-1 may join
+  int helpers = 0;  // helpers 0 .. helpers-1 may join; participant 0 is the caller
   void (*body)(void*, long) = nullptr;
   void* ctx = nullptr;
-  std::atomic<long> next{0};  // next block to claim
-  std::atomic<long> done{0};  // blocks finished
+  std::unique_ptr<Range[]> ranges;  // helpers + 1 ranges: participant p's is [b_p, b_{p+1})
+  std::atomic<long> done{0};        // blocks finished
   std::mutex m;
   std::condition_variable finished;
 };
@@ -65,6 +76,12 @@ class Pool {
     job->helpers = static_cast<int>(std::min<long>(threads - 1, nb - 1));
     job->body = body;
     job->ctx = ctx;
+    const int parts = job->helpers + 1;
+    job->ranges.reset(new Range[parts]);
+    for (int p = 0; p < parts; ++p) {
+      job->ranges[p].next.store(nb * p / parts, std::memory_order_relaxed);
+      job->ranges[p].end = nb * (p + 1) / parts;
+    }
     {
       std::lock_guard<std::mutex> lock(m_);
       while (static_cast<int>(started_) < job->helpers) {
@@ -75,7 +92,7 @@ class Pool {
       ++generation_;
     }
     wake_.notify_all();
-    work(*job);
+    work(*job, 0);
     // Every block claimed: wait for those a helper still runs (briefly spinning first).
     for (int spin = 0; spin < 4000 && job->done.load(std::memory_order_acquire) < nb; ++spin)
       cpu_relax();
@@ -88,14 +105,19 @@ class Pool {
   }
 
  private:
-  static void work(Job& job) {
-    for (;;) {
-      const long b = job.next.fetch_add(1, std::memory_order_relaxed);
-      if (b >= job.blocks) return;
-      job.body(job.ctx, b);
-      if (job.done.fetch_add(1, std::memory_order_acq_rel) + 1 == job.blocks) {
-        std::lock_guard<std::mutex> lock(job.m);  // the caller may be about to wait
-        job.finished.notify_all();
+  // Participant `me` claims the blocks of its range, then those left in the others.
+  static void work(Job& job, int me) {
+    const int parts = job.helpers + 1;
+    for (int q = 0; q < parts; ++q) {
+      Range& r = job.ranges[(me + q) % parts];
+      for (;;) {
+        const long b = r.next.fetch_add(1, std::memory_order_relaxed);
+        if (b >= r.end) break;
+        job.body(job.ctx, b);
+        if (job.done.fetch_add(1, std::memory_order_acq_rel) + 1 == job.blocks) {
+          std::lock_guard<std::mutex> lock(job.m);  // the caller may be about to wait
+          job.finished.notify_all();
+        }
       }
     }
   }
@@ -115,7 +137,7 @@ class Pool {
         seen = generation_.load(std::memory_order_relaxed);
         job = job_;
       }
-      if (job && index < job->helpers) work(*job);
+      if (job && index < job->helpers) work(*job, index + 1);
     }
   }
 

@@ -1,6 +1,7 @@
 // Threads inside one call (threads.hpp): the force loop, the neighbour list, the minimisers,
-// MD and the Hessian give the same bits on 1, 2, 3 and 8 threads, and the threaded two-pass
-// force loop gives the one-pass loop's forces.
+// MD and the Hessian give the same bits on 1, 2, 3 and 8 threads, and both ways of the
+// threaded force loop (by spans, or with the second pass) give the one-pass loop's forces.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
@@ -43,6 +44,27 @@ Scene scene(unsigned seed, int n, double phi, double ax = 1.0) {
   for (int p = 0; p < n; ++p)
     for (int a = 0; a < 3; ++a) s.x(p, a) = u(rng) * s.box.length[a];
   return s;
+}
+
+// The scene with its particles renumbered in order of height (z), as a lattice built layer by
+// layer numbers them: the rows of neighbouring spans then meet in few places, and the threaded
+// loop adds the forces by spans; in the random order it takes the second pass.
+Scene by_height(Scene s) {
+  std::vector<int> order(static_cast<std::size_t>(s.x.rows()));
+  for (std::size_t p = 0; p < order.size(); ++p) order[p] = static_cast<int>(p);
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return s.x(a, 2) < s.x(b, 2); });
+  Scene out{Positions(s.x.rows(), 3), Eigen::VectorXd(s.x.rows()), s.box};
+  for (std::size_t p = 0; p < order.size(); ++p) {
+    out.x.row(static_cast<long>(p)) = s.x.row(order[p]);
+    out.r[static_cast<long>(p)] = s.r[order[p]];
+  }
+  return out;
+}
+
+// The share of a list's forces the threaded loop defers when split into `spans` spans.
+double deferred_share(const forcehet::NeighborList& list, int spans) {
+  const auto& plan = list.prepare_spans(spans);
+  return static_cast<double>(plan.deferred_first.back()) / static_cast<double>(plan.entries);
 }
 
 bool same_bits(const Positions& a, const Positions& b) {
@@ -139,6 +161,64 @@ TEST_CASE("the threaded force loop gives the one-pass loop's forces", "[threads]
       forcehet::pair_forces(Harmonic{1.0}, list.pairs(), s.x.data(), s.r.data(), fr.data(), 5000);
   CHECK((fr - f4).cwiseAbs().maxCoeff() <= 1e-12 * f4.cwiseAbs().maxCoeff());
   CHECK(std::abs(er.energy - e4.energy) <= 1e-12 * er.energy);
+}
+
+TEST_CASE("the threaded force loop by spans gives the one-pass loop's forces", "[threads]") {
+  const Scene random = scene(23, 8000, 0.70), s = by_height(random);
+  forcehet::NeighborList list(0.1), random_list(0.1);
+  list.build(s.x, s.r, s.box);
+  random_list.build(random.x, random.r, random.box);
+  // The two orders take the two ways of the threaded loop.
+  CHECK(deferred_share(list, 2) <= forcehet::kMaxDeferredShare);
+  CHECK(deferred_share(list, 3) <= forcehet::kMaxDeferredShare);
+  CHECK(deferred_share(random_list, 2) > forcehet::kMaxDeferredShare);
+  // Every particle is added to at once by one span or deferred, and the runs of deferred
+  // forces follow the spans.
+  const auto& plan = list.prepare_spans(3);
+  REQUIRE(plan.begin.front() == 0);
+  REQUIRE(plan.begin.back() == 8000);
+  for (int j = 0; j < 8000; ++j) CHECK(plan.owner[j] >= -1);
+  for (int q = 0; q < 3; ++q) CHECK(plan.deferred_first[q] <= plan.deferred_first[q + 1]);
+  CHECK(plan.deferred_first.back() > 0);
+  Positions f1(8000, 3), fn(8000, 3);
+  forcehet::Evaluation e1;
+  {
+    Threads t(1);
+    e1 = forcehet::pair_forces(Harmonic{1.0}, list, s.x.data(), s.r.data(), f1.data(), 8000);
+  }
+  REQUIRE(e1.contacts > 1000);
+  for (const int n : {2, 3, 8}) {
+    Threads t(n);
+    fn.setConstant(NAN);
+    const auto en =
+        forcehet::pair_forces(Harmonic{1.0}, list, s.x.data(), s.r.data(), fn.data(), 8000);
+    CHECK(same_bits(f1, fn));
+    CHECK(std::memcmp(&e1.energy, &en.energy, sizeof(double)) == 0);
+    CHECK(e1.contacts == en.contacts);
+    CHECK(e1.virial == en.virial);
+  }
+  // A particle moved too far is caught on the span path too.
+  Positions moved = s.x;
+  moved(7000, 0) += 0.2;
+  for (const int n : {2, 3}) {
+    Threads t(n);
+    const auto ev = forcehet::pair_forces(Harmonic{1.0}, list, moved.data(), s.r.data(), fn.data(),
+                                          8000, list.reference().data(), list.max_move());
+    CHECK(ev.stale);
+  }
+  // And whole runs: FIRE, CG, L-BFGS and MD on the renumbered scene.
+  std::vector<Outcome> runs[4];
+  for (const int n : {1, 2, 3}) {
+    Threads t(n);
+    runs[0].push_back(minimise(s, "fire"));
+    runs[1].push_back(minimise(s, "cg"));
+    runs[2].push_back(minimise(s, "lbfgs"));
+    runs[3].push_back(md(s));
+  }
+  for (auto& r : runs) {
+    REQUIRE(r[0].steps > 0);
+    for (std::size_t q = 1; q < r.size(); ++q) CHECK(r[q] == r[0]);
+  }
 }
 
 TEST_CASE("a stale list is detected on any thread count", "[threads]") {

@@ -90,6 +90,11 @@ Evaluation pair_forces(const Pot& pot, const std::vector<Pair>& pairs, const dou
 
 /// What the grouped pair loop sums besides the net forces. Each running sum costs about a
 /// tenth of the loop (docs/performance.md, "Core"), so engines ask only for what a step needs.
+/// The threaded loop adds the forces by spans (NeighborList::SpanPlan) while at most this
+/// share of them is deferred, as where particle indices follow the particles' places (a
+/// lattice built in order); otherwise (indices in random order) by the second pass.
+constexpr double kMaxDeferredShare = 0.25;
+
 enum class Sums {
   forces,  ///< net forces only; Evaluation::totals is false
   totals,  ///< + energy, contact count, sum of contact forces
@@ -116,11 +121,25 @@ struct PairSums {
   }
 };
 
-/// The rows of the grouped loop. row<Scatter>(i, ...) evaluates the pairs of row i.
-/// Scatter: the force on each partner j is added to f[j] at once and the row's own sum to
-/// f[i] (the single-threaded loop). Otherwise each pair's F / r goes to q[k] and the row's own
-/// sum is written to f[i]; gather() then adds the partners' contributions, row by row, in the
-/// order the scattering loop adds them, so both give the same bits.
+/// Where a row of the grouped loop puts the forces on the partners and its own sum.
+enum class RowOut {
+  scatter,  ///< added to f at once (the single-threaded loop)
+  pair_q,   ///< each pair's F / r to q[k], the row's own sum written to f[i]; gather() adds
+            ///< the partners' forces afterwards
+  span,     ///< added to f at once where the span owns the particle, else deferred
+};
+
+/// A span's view of its NeighborList::SpanPlan while its rows run.
+struct SpanOut {
+  const int* owner;
+  int span;
+  NeighborList::DeferredForce* next;  ///< the span's next deferred force
+};
+
+/// The rows of the grouped loop. row<O>(i, ...) evaluates the pairs of row i, with the
+/// forces on the partners and the row's own sum placed as RowOut O says. Each of the three
+/// ways adds every particle's forces in the order of the single-threaded loop, so all give
+/// the same bits.
 template <Sums S, class Pot>
 struct PairRows {
   static constexpr bool totals = S != Sums::forces;
@@ -151,8 +170,8 @@ struct PairRows {
         max_move2(max_move * max_move) {}
 
   /// False (and nothing summed) when particle i moved more than max_move from reference.
-  template <bool Scatter>
-  bool row(int i, double* __restrict q_out, PairSums& acc) const {
+  template <RowOut O>
+  bool row(int i, double* __restrict q_out, PairSums& acc, SpanOut* span = nullptr) const {
     // Locals shadowing the members: through the pointers, every store to f might alias the
     // members (and the sums and the potential's parameters), and the compiler would reload
     // them for each pair.
@@ -174,6 +193,24 @@ struct PairRows {
     long count = acc.count;
     const double ri = radii[i];
     double fix = 0.0, fiy = 0.0, fiz = 0.0;
+    // In a span: the force (fx, fy, fz) on partner j, added at once if the span owns j, else
+    // deferred in row order. (Locals again, so that the compiler keeps them in registers.)
+    const int* const owner = O == RowOut::span ? span->owner : nullptr;
+    const int span_id = O == RowOut::span ? span->span : 0;
+    NeighborList::DeferredForce* __restrict next = O == RowOut::span ? span->next : nullptr;
+    auto span_add = [&](int j, double fx, double fy, double fz) {
+      if (owner[j] == span_id) {
+        f[3 * j] += fx;
+        f[3 * j + 1] += fy;
+        f[3 * j + 2] += fz;
+      } else {
+        next->f[0] = fx;
+        next->f[1] = fy;
+        next->f[2] = fz;
+        next->j = j;
+        ++next;
+      }
+    };
     // One pair (i, j) with branch vector (dx, dy, dz), entry k; inlined into the loops below.
     auto pair = [&](int k, int j, double dx, double dy, double dz) {
       const double r2 = dx * dx + dy * dy + dz * dz;
@@ -195,12 +232,14 @@ struct PairRows {
       fix -= fx;
       fiy -= fy;
       fiz -= fz;
-      if constexpr (Scatter) {
+      if constexpr (O == RowOut::scatter) {
         f[3 * j] += fx;
         f[3 * j + 1] += fy;
         f[3 * j + 2] += fz;
-      } else {
+      } else if constexpr (O == RowOut::pair_q) {
         q_out[k] = q;
+      } else {
+        span_add(j, fx, fy, fz);
       }
       if constexpr (S == Sums::all) {
         v00 += fx * dx;
@@ -245,13 +284,16 @@ struct PairRows {
       fixy -= f1;
       fiz -= fz[0];
       fiz -= fz[1];
-      if constexpr (Scatter) {
+      if constexpr (O == RowOut::scatter) {
         store2(f + 3 * j0, load2(f + 3 * j0) + f0);
         f[3 * j0 + 2] += fz[0];
         store2(f + 3 * j1, load2(f + 3 * j1) + f1);
         f[3 * j1 + 2] += fz[1];
-      } else {
+      } else if constexpr (O == RowOut::pair_q) {
         store2(q_out + k, q);
+      } else {
+        span_add(j0, f0[0], f0[1], fz[0]);
+        span_add(j1, f1[0], f1[1], fz[1]);
       }
       if constexpr (S == Sums::all) {
         for (int l = 0; l < 2; ++l) {
@@ -277,14 +319,17 @@ struct PairRows {
       pair(k, j, x[3 * j] - xi + s[0], x[3 * j + 1] - yi + s[1], x[3 * j + 2] - zi + s[2]);
     }
     double* fi = f + 3 * i;
-    if constexpr (Scatter) {
+    if constexpr (O == RowOut::scatter) {
       fi[0] += fix;
       fi[1] += fiy;
       fi[2] += fiz;
-    } else {
+    } else if constexpr (O == RowOut::pair_q) {
       fi[0] = fix;
       fi[1] = fiy;
       fi[2] = fiz;
+    } else {
+      span_add(i, fix, fiy, fiz);
+      span->next = next;
     }
     acc.e = e;
     acc.fsum = fsum;
@@ -342,10 +387,15 @@ struct PairRows {
 /// beside the forces are taken.
 ///
 /// Threads (threads.hpp): on one thread each pair's force is added to both particles at once.
-/// On more, the rows run in parallel storing each pair's F / r, and a second parallel pass
-/// adds to each particle the forces from the rows that list it, in the same order: the forces
-/// are the same bits on any number of threads. The energy and the other sums are summed per
-/// block of kBlock rows, and the blocks' sums in block order, on one thread as on many.
+/// On more, the rows are split into one span of blocks per thread (NeighborList::SpanPlan):
+/// each span adds the forces on the particles it owns at once and defers the others, which
+/// are added span by span when all are done. Where more than kMaxDeferredShare of the forces
+/// would be deferred (particle indices that do not follow the particles' places), the rows
+/// instead run in parallel storing each pair's F / r, and a second parallel pass adds to each
+/// particle the forces from the rows that list it. Either way every particle's forces are
+/// added in the single-threaded loop's order: the forces are the same bits on any number of
+/// threads. The energy and the other sums are summed per block of kBlock rows, and the
+/// blocks' sums in block order, on one thread as on many.
 ///
 /// With `reference` non-null, the loop also checks that no particle moved more than
 /// `max_move` from `reference` (N x 3), the positions the list was built from; if one did,
@@ -365,10 +415,47 @@ Evaluation pair_forces(const Pot& pot, const NeighborList& list, const double* x
     for (long b = 0; b < nb; ++b) {
       const int end = static_cast<int>(std::min<long>(n, (b + 1) * kBlock));
       for (int i = static_cast<int>(b * kBlock); i < end; ++i)
-        if (!rows.template row<true>(i, nullptr, sums[b])) {
+        if (!rows.template row<detail::RowOut::scatter>(i, nullptr, sums[b])) {
           ev.stale = true;
           return ev;
         }
+    }
+  } else if (const NeighborList::SpanPlan& plan = list.prepare_spans(std::min<long>(threads, nb));
+             plan.deferred_first.back() <= kMaxDeferredShare * plan.entries) {
+    NeighborList::DeferredForce* deferred = list.deferred_scratch(plan.deferred_first.back());
+    std::atomic<bool> stale{false};
+    auto run_span = [&](long s) {
+      if (stale.load(std::memory_order_relaxed)) return;
+      std::fill(f + 3 * plan.begin[s], f + 3 * plan.begin[s + 1], 0.0);
+      detail::SpanOut out{plan.owner.data(), static_cast<int>(s),
+                          deferred + plan.deferred_first[s]};
+      for (long b = plan.begin[s] / kBlock; b * kBlock < plan.begin[s + 1]; ++b) {
+        detail::PairSums acc;  // a local: the blocks' sums share cache lines
+        const long end = std::min<long>(plan.begin[s + 1], (b + 1) * kBlock);
+        for (long i = b * kBlock; i < end; ++i)
+          if (!rows.template row<detail::RowOut::span>(static_cast<int>(i), nullptr, acc, &out)) {
+            stale.store(true, std::memory_order_relaxed);
+            return;
+          }
+        sums[b] = acc;
+      }
+    };
+    struct Ctx {
+      decltype(run_span)* run;
+    } ctx{&run_span};
+    detail::run_blocks(
+        plan.spans, threads, [](void* c, long s) { (*static_cast<Ctx*>(c)->run)(s); }, &ctx);
+    if (stale.load()) {
+      ev.stale = true;
+      return ev;
+    }
+    // The deferred forces, span by span: each particle's in the single-threaded order.
+    const NeighborList::DeferredForce* const end = deferred + plan.deferred_first.back();
+    for (const NeighborList::DeferredForce* d = deferred; d < end; ++d) {
+      double* fj = f + 3 * d->j;
+      fj[0] += d->f[0];
+      fj[1] += d->f[1];
+      fj[2] += d->f[2];
     }
   } else {
     list.prepare_partner_index();
@@ -378,7 +465,7 @@ Evaluation pair_forces(const Pot& pot, const NeighborList& list, const double* x
       if (stale.load(std::memory_order_relaxed)) return;
       detail::PairSums acc;  // a local: the blocks' sums share cache lines
       for (long i = begin; i < end; ++i)
-        if (!rows.template row<false>(static_cast<int>(i), q, acc)) {
+        if (!rows.template row<detail::RowOut::pair_q>(static_cast<int>(i), q, acc)) {
           stale.store(true, std::memory_order_relaxed);
           return;
         }

@@ -70,6 +70,32 @@ class NeighborList {
     scratch_.resize(partner_.size());
     return scratch_.data();
   }
+
+  /// A force on one particle that the threaded loop adds after every span is done.
+  struct DeferredForce {
+    double f[3];
+    int j;
+  };
+  /// The rows split into `spans` runs of whole blocks, for the threaded force loop. A span
+  /// adds each force to its particle at once where the single-threaded loop's order allows:
+  /// the particle is in the span and no row of an earlier span lists it. Every other force
+  /// goes, in the span's row order, to its run of `deferred`, which the loop adds span by
+  /// span afterwards: each particle's forces are then added in the single-threaded order.
+  struct SpanPlan {
+    int spans = 0;
+    std::vector<long> begin;           ///< span s holds rows [begin[s], begin[s + 1])
+    std::vector<int> owner;            ///< the span that adds to particle j at once, or -1
+    std::vector<long> deferred_first;  ///< span s's deferred forces start here
+    long entries = 0;                  ///< entries of the list (for the share deferred)
+  };
+  /// The plan for `spans` spans of blocks of kBlock rows (threads.hpp), made once per build
+  /// and span count; spans >= 1.
+  const SpanPlan& prepare_spans(int spans) const;
+  /// Scratch for a plan's deferred forces (as pair_scratch).
+  DeferredForce* deferred_scratch(long size) const {
+    deferred_.resize(static_cast<std::size_t>(size));
+    return deferred_.data();
+  }
   double skin() const { return skin_; }
   long builds() const { return builds_; }
 
@@ -84,6 +110,8 @@ class NeighborList {
   mutable bool t_ready_ = false;
   mutable std::vector<int> t_first_, t_entry_, t_row_;
   mutable std::vector<double> scratch_;
+  mutable SpanPlan span_plan_;
+  mutable std::vector<DeferredForce> deferred_;
   void group_by_first(int n);
   // The two ways build() enumerates pairs into pairs_ (sorted by first particle).
   void scan_per_particle(const std::array<int, 3>& nc, const std::array<int, 3>& m, const Box& box,

@@ -43,7 +43,8 @@ bool num_threads_set();
 
 namespace detail {
 /// Runs body(ctx, b) for b in [0, nb) on up to `threads` threads, the caller included, and
-/// returns when all are done. body must not throw.
+/// returns when all are done. With p = min(threads, nb) participants, participant t (the
+/// caller is 0) first takes the blocks [nb t / p, nb (t + 1) / p). body must not throw.
 void run_blocks(long nb, int threads, void (*body)(void*, long), void* ctx);
 }  // namespace detail
 
@@ -58,8 +59,9 @@ inline int threads_for(long n) {
 }
 
 /// body(b, begin, end) for each block b of particles [begin, end) of n, on `threads` threads
-/// (blocks handed out one at a time, so that a core slowed by other work takes fewer).
-/// body must not throw.
+/// (each thread claims the blocks of its share first, the same from one call to the next,
+/// then helps with those left: a core slowed by other work takes fewer). body must not
+/// throw.
 template <class Body>
 void for_blocks(long n, int threads, Body&& body) {
   const long nb = block_count(n);
