@@ -194,9 +194,11 @@ void NeighborList::scan_per_particle(const std::array<int, 3>& nc, const std::ar
   const double L[3] = {box.length[0], box.length[1], box.length[2]};
   // Blocks of particles in parallel, each into its own list; the lists joined in block order
   // are the pairs in particle order, whatever the thread count.
-  std::vector<std::vector<Pair>> found(static_cast<std::size_t>(block_count(n)));
+  std::vector<std::vector<Pair>>& found = chunk_pairs_;
+  found.resize(static_cast<std::size_t>(block_count(n)));
   for_blocks(n, threads_for(n), [&](long b, long i_begin, long i_end) {
     std::vector<Pair>& out = found[b];
+    out.clear();
     for (int i = static_cast<int>(i_begin); i < i_end; ++i) {
       const int ci = cell_of_[i];
       const int cc[3] = {ci / (nc[1] * nc[2]), (ci / nc[2]) % nc[1], ci % nc[2]};
@@ -291,9 +293,11 @@ void NeighborList::scan_cell_pairs(const std::array<int, 3>& nc, const Box& box,
   // own list (joined in chunk order: the same list on any number of threads); a counting sort
   // by first particle follows.
   const long ncell = static_cast<long>(nc[0]) * nc[1] * nc[2];
-  std::vector<std::vector<Pair>> chunks(static_cast<std::size_t>(block_count(ncell)));
+  std::vector<std::vector<Pair>>& chunks = chunk_pairs_;
+  chunks.resize(static_cast<std::size_t>(block_count(ncell)));
   for_blocks(ncell, threads_for(n), [&](long chunk, long c_begin, long c_end) {
     std::vector<Pair>& found = chunks[chunk];
+    found.clear();
     for (int c = static_cast<int>(c_begin); c < c_end; ++c) {
       const int c0 = c / (nc[1] * nc[2]), c1 = (c / nc[2]) % nc[1], c2 = c % nc[2];
       const int a_begin = cell_start_[c], a_end = cell_start_[c + 1];

@@ -120,6 +120,10 @@ class NeighborList {
   // Work arrays of the cell list, kept between builds to avoid reallocation.
   std::vector<int> cell_of_, cell_start_, cell_members_;
   std::vector<double> member_data_;  // x, y, z, radius of cell_members_[s] at 4 s
+  // Each parallel chunk's pairs before they are joined, kept between builds with their
+  // capacity: allocated afresh, these arrays of a few hundred kB each were returned to the
+  // kernel and faulted in again at every build.
+  std::vector<std::vector<Pair>> chunk_pairs_;
   Positions wrapped_;
   Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor> wraps_;  // floor(x / L) per axis
 };
