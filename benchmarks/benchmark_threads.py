@@ -9,7 +9,8 @@ difference), and the load average. Results must be bitwise the same on every cou
 script checks it.
 
 Run: python benchmarks/benchmark_threads.py [--quick] [--threads 1,2] [--repeats 3].
-Writes benchmarks/out/threads.json. Needs the benchmark timers: build _core with
+Also records one neighbour-list build's time (best of 5) per thread count and FIRE's list
+builds. Writes benchmarks/out/threads.json. Needs the benchmark timers: build _core with
 -DFORCEHET_BENCHMARK_TIMERS=ON (_configs.py).
 """
 
@@ -51,11 +52,13 @@ def force_loop(p, repeats: int) -> dict:
             p.positions, p.radii, p.box, p.periodic, fh.DEFAULT_SKIN, r, False
         )
 
-    _, t1 = timed(lambda: call(1))
+    one, t1 = timed(lambda: call(1))
     many, tn = timed(lambda: call(repeats + 1))
     per = {k: (tn[k] - t1[k]) / repeats for k in tn}
     per["pairs"] = many["pairs"]
     per["energy"] = many["energy"]
+    # One neighbour-list build: the best of the 5 each call times before its loop.
+    per["build_seconds"] = min(one["build_seconds"], many["build_seconds"])
     return per
 
 
@@ -64,6 +67,7 @@ def minimisation(p, method: str) -> dict:
     t.update(
         steps=r.steps,
         evaluations=r.evaluations,
+        list_builds=r.list_builds,
         energy=r.energy,
         positions_sum=float(np.abs(r.packing.positions).sum()),
         bits=hashlib.sha256(r.packing.positions.tobytes()).hexdigest(),
@@ -127,15 +131,20 @@ def main():
     out["rows"] = rows
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(out, indent=1))
-    print("\n| N | part | threads | wall (s) | speed-up | main CPU | helper CPU | CPU ratio |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    print(
+        "\n| N | part | threads | wall (s) | speed-up | main CPU | helper CPU | CPU ratio "
+        "| list build (ms) |"
+    )
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for row in rows:
         for part in ("force_loop", "minimize"):
             for t in counts:
                 r = row[part][t]
+                build = row["force_loop"][t]["build_seconds"] * 1e3
                 print(
                     f"| {row['n']:,} | {part} | {t} | {r['wall']:.4g} | {r['speedup']:.2f} | "
-                    f"{r['thread_cpu']:.4g} | {r['helper_cpu']:.4g} | {r['cpu_ratio']:.2f} |"
+                    f"{r['thread_cpu']:.4g} | {r['helper_cpu']:.4g} | {r['cpu_ratio']:.2f} "
+                    f"| {build:.3g} |"
                 )
 
 

@@ -32,6 +32,57 @@ double max_radius(ConstVectorRef radii) {
   return radii.size() ? radii.maxCoeff() : 0.0;
 }
 
+// The counting sorts of a build cut their items into at most this many runs, one per thread:
+// each run keeps a count per key, so their memory grows with the product.
+constexpr long kMaxSortRuns = 8;
+
+// The places of a stable counting sort, counted in parallel. The items come in `runs`
+// consecutive runs; count(t, counts) adds one to counts[key] for each item of run t, keys in
+// [0, keys). On return start[key] is the first place of the key's items (start[keys] the
+// number of items), and place[t * keys + key] that of run t's first item of the key, to be
+// advanced as run t puts its items in order. Stable: the places are those of one serial pass
+// over the items in order, whatever the number of runs.
+template <class Count>
+void stable_places(long runs, long keys, int threads, Count&& count, std::vector<int>& start,
+                   std::vector<int>& place) {
+  place.resize(static_cast<std::size_t>(runs * keys));
+  for_tasks(runs, threads, [&](long t) {
+    int* counts = place.data() + t * keys;
+    std::fill(counts, counts + keys, 0);
+    count(t, counts);
+  });
+  start.resize(static_cast<std::size_t>(keys) + 1);
+  start[0] = 0;
+  if (runs == 1) {
+    for (long k = 0; k < keys; ++k) start[k + 1] = start[k] + place[k];
+    std::copy(start.begin(), start.end() - 1, place.begin());
+    return;
+  }
+  for_blocks(keys, threads, [&](long, long begin, long end) {
+    for (long k = begin; k < end; ++k) {
+      int total = 0;
+      for (long t = 0; t < runs; ++t) total += place[t * keys + k];
+      start[k + 1] = total;
+    }
+  });
+  for (long k = 0; k < keys; ++k) start[k + 1] += start[k];
+  for_blocks(keys, threads, [&](long, long begin, long end) {
+    for (long k = begin; k < end; ++k) {
+      int at = start[k];
+      for (long t = 0; t < runs; ++t) {
+        const int c = place[t * keys + k];
+        place[t * keys + k] = at;
+        at += c;
+      }
+    }
+  });
+}
+
+// The first of `count` items in run t of `runs` equal runs.
+long run_begin(long count, long runs, long t) {
+  return count * t / runs;
+}
+
 }  // namespace
 
 NeighborList::NeighborList(double skin) : skin_(skin) {
@@ -60,11 +111,18 @@ void NeighborList::build(ConstPositionsRef x, ConstVectorRef radii, const Box& b
   const int n = static_cast<int>(x.rows());
   require(radii.size() == n, "radii must have one entry per particle");
   reference_ = x;
-  pairs_.clear();
   t_ready_ = false;
   span_plan_.spans = 0;
   ++builds_;
-  if (n == 0) return;
+  if (n == 0) {
+    pairs_.clear();
+    first_.assign(1, 0);
+    unshifted_end_.clear();
+    partner_.clear();
+    image_.clear();
+    shifts_.assign(1, Vec3::Zero());
+    return;
+  }
 
   const double reach = 2.0 * max_radius(radii) + skin_;  // longest pair cutoff
   // Cell geometry per axis: periodic axes tile [0, L); open axes tile the occupied range.
@@ -137,29 +195,35 @@ void NeighborList::build(ConstPositionsRef x, ConstVectorRef radii, const Box& b
           "need box lengths of at least about a twentieth of the largest diameter");
   for (int a = 0; a < 3; ++a) m[a] = static_cast<int>(reach_cells[a]);
 
-  // Counting sort of particles into cells.
+  // Stable counting sort of particles into cells, in runs of particles in parallel.
   const int ncell = nc[0] * nc[1] * nc[2];
-  cell_of_.assign(n, 0);
-  cell_start_.assign(ncell + 1, 0);
+  const int threads = threads_for(n);
+  cell_of_.resize(n);
   cell_members_.resize(n);
-  for (int p = 0; p < n; ++p) {
-    int c[3];
-    for (int a = 0; a < 3; ++a) {
-      int ca = static_cast<int>(std::floor((wrapped_(p, a) - lo[a]) / width[a]));
-      c[a] = std::min(std::max(ca, 0), nc[a] - 1);
-    }
-    cell_of_[p] = (c[0] * nc[1] + c[1]) * nc[2] + c[2];
-    ++cell_start_[cell_of_[p] + 1];
-  }
-  for (int c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
-  {
-    std::vector<int> fill(cell_start_.begin(), cell_start_.end() - 1);
-    for (int p = 0; p < n; ++p) cell_members_[fill[cell_of_[p]]++] = p;
-  }
+  const long cell_runs = std::min<long>({threads, kMaxSortRuns, block_count(n)});
+  stable_places(
+      cell_runs, ncell, threads,
+      [&](long t, int* counts) {
+        for (long p = run_begin(n, cell_runs, t); p < run_begin(n, cell_runs, t + 1); ++p) {
+          int c[3];
+          for (int a = 0; a < 3; ++a) {
+            const int ca = static_cast<int>(std::floor((wrapped_(p, a) - lo[a]) / width[a]));
+            c[a] = std::min(std::max(ca, 0), nc[a] - 1);
+          }
+          cell_of_[p] = (c[0] * nc[1] + c[1]) * nc[2] + c[2];
+          ++counts[cell_of_[p]];
+        }
+      },
+      cell_start_, sort_place_);
+  for_tasks(cell_runs, threads, [&](long t) {
+    int* place = sort_place_.data() + t * static_cast<long>(ncell);
+    for (long p = run_begin(n, cell_runs, t); p < run_begin(n, cell_runs, t + 1); ++p)
+      cell_members_[place[cell_of_[p]]++] = static_cast<int>(p);
+  });
   // The members' wrapped positions and radii copied in cell order (x, y, z, r per member), so
   // that the scans below read memory front to back: half the build's time went to gathers.
   member_data_.resize(4 * static_cast<std::size_t>(n));
-  for_blocks(n, threads_for(n), [&](long, long begin, long end) {
+  for_blocks(n, threads, [&](long, long begin, long end) {
     for (long s = begin; s < end; ++s) {
       const int p = cell_members_[s];
       double* md = member_data_.data() + 4 * s;
@@ -274,8 +338,12 @@ void NeighborList::scan_per_particle(const std::array<int, 3>& nc, const std::ar
   });
   std::size_t total = 0;
   for (const auto& part : found) total += part.size();
+  pairs_.clear();
   pairs_.reserve(total);
   for (const auto& part : found) pairs_.insert(pairs_.end(), part.begin(), part.end());
+  first_.assign(static_cast<std::size_t>(n) + 1, 0);  // the rows' starts
+  for (const Pair& p : pairs_) ++first_[p.i + 1];
+  for (int i = 0; i < n; ++i) first_[i + 1] += first_[i];
 }
 
 void NeighborList::scan_cell_pairs(const std::array<int, 3>& nc, const Box& box,
@@ -344,64 +412,111 @@ void NeighborList::scan_cell_pairs(const std::array<int, 3>& nc, const Box& box,
       }
     }
   });
-  // Stable counting sort by first particle: rows in index order, as the CSR form expects.
-  std::vector<int> start(n + 1, 0);
-  std::size_t total = 0;
-  for (const auto& found : chunks) {
-    total += found.size();
-    for (const Pair& p : found) ++start[p.i + 1];
-  }
-  for (int i = 0; i < n; ++i) start[i + 1] += start[i];
-  pairs_.resize(total);
-  for (const auto& found : chunks)
-    for (const Pair& p : found) pairs_[start[p.i]++] = p;
+  // Stable counting sort by first particle (rows in index order, as the CSR form expects), in
+  // runs of chunks in parallel; first_ receives the rows' starts. pairs_ is resized, not
+  // cleared first: its old entries are overwritten, and the memory is not zeroed again.
+  const long nchunk = static_cast<long>(chunks.size());
+  const int threads = threads_for(n);
+  const long runs = std::min<long>({threads, kMaxSortRuns, nchunk});
+  stable_places(
+      runs, n, threads,
+      [&](long t, int* counts) {
+        for (long c = run_begin(nchunk, runs, t); c < run_begin(nchunk, runs, t + 1); ++c)
+          for (const Pair& p : chunks[c]) ++counts[p.i];
+      },
+      first_, sort_place_);
+  pairs_.resize(static_cast<std::size_t>(first_[n]));
+  for_tasks(runs, threads, [&](long t) {
+    int* place = sort_place_.data() + t * static_cast<long>(n);
+    for (long c = run_begin(nchunk, runs, t); c < run_begin(nchunk, runs, t + 1); ++c)
+      for (const Pair& p : chunks[c]) pairs_[place[p.i]++] = p;
+  });
 }
 
 void NeighborList::group_by_first(int n) {
-  // Pairs were generated particle by particle, so they are already sorted by i. Each row is
-  // laid out as its zero-shift partners, then the shifted ones (two cursors per row).
-  first_.assign(n + 1, 0);
-  unshifted_end_.assign(n, 0);
-  partner_.resize(pairs_.size());
-  image_.resize(pairs_.size());
-  shifts_.assign(1, Vec3::Zero());  // index 0: no shift
+  // The pairs are sorted by i, and first_ holds the rows' starts. Each row is laid out as its
+  // zero-shift partners, then the shifted ones (two cursors per row), in blocks of rows in
+  // parallel; a block numbers the distinct shifts it meets in the order it meets them, and
+  // the blocks' numbers are then mapped, in block order, onto one table: the table and every
+  // index are those of a single pass over the pairs in order.
+  const std::size_t entries = pairs_.size();
+  unshifted_end_.resize(static_cast<std::size_t>(n));
+  partner_.resize(entries);
+  image_.resize(entries);
+  const long nb = block_count(n);
+  block_shifts_.resize(static_cast<std::size_t>(nb));
+  const int threads = threads_for(n);
   const Vec3 zero = Vec3::Zero();
-  for (const Pair& p : pairs_) {
-    ++first_[p.i + 1];
-    if (p.shift == zero) ++unshifted_end_[p.i];
-  }
-  for (int q = 0; q < n; ++q) {
-    first_[q + 1] += first_[q];
-    unshifted_end_[q] += first_[q];
-  }
-  std::map<std::array<double, 3>, std::uint16_t> index;
-  std::uint16_t last = 0;
-  int row = -1, plain = 0, shifted = 0;
-  for (const Pair& p : pairs_) {
-    if (p.i != row) {
-      row = p.i;
-      plain = first_[row];
-      shifted = unshifted_end_[row];
+  using Key = std::array<double, 3>;
+  // Below 65535 distinct shifts in all (image_ is 16 bits, index 0 the zero shift), so below
+  // that in every block.
+  constexpr std::size_t kMaxShifts = 65535;
+  std::atomic<bool> too_many{false};
+  for_blocks(n, threads, [&](long b, long begin, long end) {
+    std::vector<Vec3>& seen = block_shifts_[b];
+    seen.clear();
+    std::map<Key, std::uint16_t> index;
+    std::uint16_t last = 0;
+    for (long i = begin; i < end; ++i) {
+      const int row_begin = first_[i], row_end = first_[i + 1];
+      int plain = row_begin;
+      for (int k = row_begin; k < row_end; ++k) plain += pairs_[k].shift == zero;
+      int shifted = plain;
+      unshifted_end_[i] = plain;
+      plain = row_begin;
+      for (int k = row_begin; k < row_end; ++k) {
+        const Pair& p = pairs_[k];
+        if (p.shift == zero) {
+          partner_[plain] = p.j;
+          image_[plain++] = 0;
+          continue;
+        }
+        if (seen.empty() || p.shift != seen[last]) {  // runs of equal shifts are common
+          auto it = index.find(Key{p.shift[0], p.shift[1], p.shift[2]});
+          if (it == index.end()) {
+            if (seen.size() + 1 >= kMaxShifts) {
+              too_many.store(true, std::memory_order_relaxed);
+              return;
+            }
+            it = index
+                     .emplace(Key{p.shift[0], p.shift[1], p.shift[2]},
+                              static_cast<std::uint16_t>(seen.size()))
+                     .first;
+            seen.push_back(p.shift);
+          }
+          last = it->second;
+        }
+        partner_[shifted] = p.j;
+        image_[shifted++] = last;  // the block's number, mapped onto the table below
+      }
     }
-    if (p.shift == zero) {
-      partner_[plain] = p.j;
-      image_[plain++] = 0;
-      continue;
-    }
-    if (p.shift != shifts_[last]) {  // runs of equal shifts are common
-      const std::array<double, 3> key{p.shift[0], p.shift[1], p.shift[2]};
+  });
+  if (too_many.load())
+    throw NumericalError("neighbour list: more than 65535 distinct image shifts");
+  shifts_.assign(1, zero);  // index 0: no shift
+  std::map<Key, std::uint16_t> index;
+  block_table_.resize(static_cast<std::size_t>(nb));
+  for (long b = 0; b < nb; ++b) {
+    std::vector<std::uint16_t>& table = block_table_[b];
+    table.clear();
+    for (const Vec3& shift : block_shifts_[b]) {
+      const Key key{shift[0], shift[1], shift[2]};
       auto it = index.find(key);
       if (it == index.end()) {
-        if (shifts_.size() >= 65535)
+        if (shifts_.size() >= kMaxShifts)
           throw NumericalError("neighbour list: more than 65535 distinct image shifts");
         it = index.emplace(key, static_cast<std::uint16_t>(shifts_.size())).first;
-        shifts_.push_back(p.shift);
+        shifts_.push_back(shift);
       }
-      last = it->second;
+      table.push_back(it->second);
     }
-    partner_[shifted] = p.j;
-    image_[shifted++] = last;
   }
+  for_blocks(n, threads, [&](long b, long begin, long end) {
+    const std::vector<std::uint16_t>& table = block_table_[b];
+    if (table.empty()) return;
+    for (long i = begin; i < end; ++i)
+      for (int k = unshifted_end_[i]; k < first_[i + 1]; ++k) image_[k] = table[image_[k]];
+  });
 }
 
 void NeighborList::prepare_partner_index() const {
@@ -431,24 +546,31 @@ const NeighborList::SpanPlan& NeighborList::prepare_spans(int spans) const {
   plan.begin.resize(static_cast<std::size_t>(spans) + 1);
   for (int s = 0; s <= spans; ++s) plan.begin[s] = std::min(n, (nb * s / spans) * kBlock);
   // A particle is added to at once by its own span unless a row of an earlier span lists it
-  // (partners follow their row: j >= i, so earlier spans are the only other writers).
+  // (partners follow their row: j >= i, so earlier spans are the only other writers). Each
+  // span, in parallel, notes the particles of later spans its rows list; the notes are
+  // applied after, and the deferred forces counted per span in parallel.
+  const int threads = threads_for(n);
   plan.owner.resize(static_cast<std::size_t>(n));
+  span_listed_.resize(static_cast<std::size_t>(spans));
+  for_tasks(spans, threads, [&](long s) {
+    for (long i = plan.begin[s]; i < plan.begin[s + 1]; ++i) plan.owner[i] = static_cast<int>(s);
+    std::vector<int>& listed = span_listed_[s];
+    listed.clear();
+    for (long k = first_[plan.begin[s]]; k < first_[plan.begin[s + 1]]; ++k)
+      if (partner_[k] >= plan.begin[s + 1]) listed.push_back(partner_[k]);
+  });
   for (int s = 0; s < spans; ++s)
-    for (long i = plan.begin[s]; i < plan.begin[s + 1]; ++i) plan.owner[i] = s;
-  for (int s = 0; s < spans; ++s)
-    for (long k = first_[plan.begin[s]]; k < first_[plan.begin[s + 1]]; ++k) {
-      const int j = partner_[k];
-      if (plan.owner[j] > s) plan.owner[j] = -1;
-    }
+    for (const int j : span_listed_[s]) plan.owner[j] = -1;
   plan.deferred_first.assign(static_cast<std::size_t>(spans) + 1, 0);
-  for (int s = 0; s < spans; ++s) {
+  for_tasks(spans, threads, [&](long s) {
     long count = 0;
     for (long i = plan.begin[s]; i < plan.begin[s + 1]; ++i) {
       count += plan.owner[i] != s;  // the row's own sum
       for (int k = first_[i]; k < first_[i + 1]; ++k) count += plan.owner[partner_[k]] != s;
     }
-    plan.deferred_first[s + 1] = plan.deferred_first[s] + count;
-  }
+    plan.deferred_first[s + 1] = count;
+  });
+  for (int s = 0; s < spans; ++s) plan.deferred_first[s + 1] += plan.deferred_first[s];
   plan.entries = static_cast<long>(partner_.size());
   return plan;
 }

@@ -240,10 +240,11 @@ TEST_CASE("neighbour lists and Hessians are the same on any thread count", "[thr
   for (const Scene* s : {&cubic, &thin}) {
     std::vector<forcehet::Pair> pairs[2];
     forcehet::Hessian h[2];
+    forcehet::NeighborList lists[2] = {forcehet::NeighborList(0.1), forcehet::NeighborList(0.1)};
     int q = 0;
     for (const int n : {1, 3}) {
       Threads t(n);
-      forcehet::NeighborList list(0.1);
+      forcehet::NeighborList& list = lists[q];
       list.build(s->x, s->r, s->box);
       pairs[q] = list.pairs();
       h[q] = forcehet::build_hessian(s->x, s->r, s->box, forcehet::PotentialKind::of<Harmonic>(),
@@ -255,6 +256,22 @@ TEST_CASE("neighbour lists and Hessians are the same on any thread count", "[thr
       CHECK(pairs[0][k].i == pairs[1][k].i);
       CHECK(pairs[0][k].j == pairs[1][k].j);
       CHECK(pairs[0][k].shift == pairs[1][k].shift);
+    }
+    // The rows, built in blocks in parallel: the same arrays, and the shift table numbered in
+    // the order a single pass over the pairs meets the shifts.
+    CHECK(lists[0].first() == lists[1].first());
+    CHECK(lists[0].unshifted_end() == lists[1].unshifted_end());
+    CHECK(lists[0].partner() == lists[1].partner());
+    CHECK(lists[0].image() == lists[1].image());
+    REQUIRE(lists[0].shifts().size() == lists[1].shifts().size());
+    std::vector<forcehet::Vec3> met{forcehet::Vec3::Zero()};
+    for (const forcehet::Pair& p : pairs[1])
+      if (std::find(met.begin(), met.end(), p.shift) == met.end()) met.push_back(p.shift);
+    REQUIRE(met.size() == lists[1].shifts().size());
+    CHECK(met.size() > 2);  // pairs across several faces of the box
+    for (std::size_t k = 0; k < met.size(); ++k) {
+      CHECK(lists[0].shifts()[k] == met[k]);
+      CHECK(lists[1].shifts()[k] == met[k]);
     }
     REQUIRE(h[0].matrix.nonZeros() == h[1].matrix.nonZeros());
     const auto nnz = static_cast<std::size_t>(h[0].matrix.nonZeros());

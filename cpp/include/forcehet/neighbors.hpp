@@ -111,7 +111,9 @@ class NeighborList {
   mutable std::vector<int> t_first_, t_entry_, t_row_;
   mutable std::vector<double> scratch_;
   mutable SpanPlan span_plan_;
+  mutable std::vector<std::vector<int>> span_listed_;  // prepare_spans: later spans' particles
   mutable std::vector<DeferredForce> deferred_;
+  // Lays the pairs (sorted by first particle, first_ holding the rows' starts) out as rows.
   void group_by_first(int n);
   // The two ways build() enumerates pairs into pairs_ (sorted by first particle).
   void scan_per_particle(const std::array<int, 3>& nc, const std::array<int, 3>& m, const Box& box,
@@ -124,6 +126,9 @@ class NeighborList {
   // capacity: allocated afresh, these arrays of a few hundred kB each were returned to the
   // kernel and faulted in again at every build.
   std::vector<std::vector<Pair>> chunk_pairs_;
+  std::vector<int> sort_place_;                          // the counting sorts' places per run
+  std::vector<std::vector<Vec3>> block_shifts_;          // shifts in a block of rows, as met
+  std::vector<std::vector<std::uint16_t>> block_table_;  // their indices in shifts_
   Positions wrapped_;
   Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor> wraps_;  // floor(x / L) per axis
 };

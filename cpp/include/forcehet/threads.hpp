@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <type_traits>
 #include <vector>
 
 namespace forcehet {
@@ -80,6 +81,21 @@ void for_blocks(long n, int threads, Body&& body) {
         (*k.body)(b, b * kBlock, std::min(k.n, (b + 1) * kBlock));
       },
       &ctx);
+}
+
+/// body(t) for each task t in [0, tasks) on `threads` threads, claimed as for_blocks claims
+/// blocks: for work cut into a few fixed parts rather than blocks of particles. body must
+/// not throw.
+template <class Body>
+void for_tasks(long tasks, int threads, Body&& body) {
+  if (threads <= 1 || tasks <= 1) {
+    for (long t = 0; t < tasks; ++t) body(t);
+    return;
+  }
+  using Fn = std::remove_reference_t<Body>;
+  detail::run_blocks(
+      tasks, threads, [](void* c, long t) { (*static_cast<Fn*>(c))(t); },
+      const_cast<void*>(static_cast<const void*>(&body)));
 }
 
 /// partial(begin, end) over the blocks of n particles, folded in block order with add(acc, p)
