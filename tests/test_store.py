@@ -153,7 +153,7 @@ def test_round_trip_is_bitwise(tmp_path, relaxed):
     assert rec.relaxation == r.summary()
     assert rec.metadata["protocol"] == "amorphous"
     assert rec.metadata["parameters"] == meta["parameters"]
-    for field in ("forcehet_version", "git_revision", "time_utc", "host"):
+    for field in ("forcehet_version", "git_revision", "core_sha256", "time_utc", "host"):
         assert field in rec.metadata
     assert rec.metadata["forcehet_version"] == fh.__version__
     assert rec.metadata["time_utc"].endswith("+00:00")
@@ -276,6 +276,13 @@ def test_provenance_fields():
     rev = info["git_revision"]
     assert rev is None or (len(rev.split("-")[0]) == 40 and int(rev.split("-")[0], 16) >= 0)
     assert info["time_utc"].endswith("+00:00") and info["host"]
+    # The loaded core's own bytes, independently hashed.
+    import hashlib
+
+    from forcehet import _core
+
+    with open(_core.__file__, "rb") as f:
+        assert info["core_sha256"] == hashlib.sha256(f.read()).hexdigest()[:16]
 
 
 def _kill_points_child(path: str, key: str | None, point: int) -> None:

@@ -50,6 +50,24 @@ def git_revision() -> str | None:
     return rev + ("-dirty" if dirty else "")
 
 
+@functools.lru_cache(maxsize=1)
+def core_sha256() -> str | None:
+    """The first 16 hex digits of the SHA-256 of the loaded compiled core (forcehet._core's
+    file): which build computed the numbers, exactly, where git_revision names the source
+    checkout at the time of writing (the two differ when the checkout moves on under a
+    running process, or the core was built from other sources). None when the file cannot
+    be read."""
+    import hashlib
+
+    from forcehet import _core
+
+    try:
+        with open(_core.__file__, "rb") as f:
+            return hashlib.sha256(f.read()).hexdigest()[:16]
+    except (OSError, AttributeError, TypeError):
+        return None
+
+
 def utc_now() -> str:
     """The current UTC time, ISO 8601 with microseconds, e.g. 2026-12-14T10:33:25.123456+00:00."""
     return datetime.datetime.now(datetime.timezone.utc).isoformat()
@@ -59,8 +77,8 @@ def collect() -> dict:
     """The provenance fields stored with each configuration.
 
     Returns:
-        dict with forcehet_version, git_revision (str or None), time_utc, host, python,
-        numpy and h5py versions.
+        dict with forcehet_version, git_revision (str or None), core_sha256 (str or None),
+        time_utc, host, python, numpy and h5py versions.
     """
     import h5py
     import numpy
@@ -68,6 +86,7 @@ def collect() -> dict:
     return {
         "forcehet_version": version(),
         "git_revision": git_revision(),
+        "core_sha256": core_sha256(),
         "time_utc": utc_now(),
         "host": platform.node(),
         "python": sys.version.split()[0],
