@@ -69,6 +69,12 @@ ANCHORS = [
     # the paper scale's piles at twice the default time step (plan.PAPER.sediment_dt)
     ("sediment-weak-dt0.2", 32000, 64.0, f"{TWICE}: C6 at N = 32,000"),
     ("sediment-strong-dt0.2", 32000, 599.0, f"{TWICE}: C9 at N = 32,000"),
+    (
+        "sediment-strong-dt0.2@C12",
+        32000,
+        984.0,
+        "docs/performance.md, the paper scale estimated before it runs: C12, seed 0, N = 32,000",
+    ),
     ("sediment_amorphous-dt0.2", 32000, 2776.0, f"{TWICE}: GA at N = 32,000"),
     ("i-md-weak", 256000, 157.0, "docs/performance.md, dynamics: quenched MD, C2, 40^3 cells"),
 ]

@@ -55,25 +55,31 @@ def test_job_classes_and_sizes():
     both = CostModel({"i-md-weak": [(256, 1.0)], "i-md-weak+modes": [(256, 5.0)]})
     assert both.law("i-md-strong+modes")[2] == "i-md-weak+modes"  # keeps the modes' cost
     finished = Job("k", "sediment", {"cells": (2, 2, 4), "label": "C2", "finish": "fire"})
-    assert job_class(finished) == "sediment-weak-finish-fire"
+    assert job_class(finished) == "sediment-weak-finish-fire@C2"
     weak = CostModel({"sediment-weak": [(64, 1.0)]})
-    assert weak.law("sediment-weak-finish-fire")[2] == "sediment-weak"
+    assert weak.law("sediment-weak-finish-fire@C2")[2] == "sediment-weak"
     assert job_class(Job("k", "sediment", {"cells": (2, 2, 4), "label": "C9"})) == (
-        "sediment-strong"
+        "sediment-strong@C9"
     )
-    assert weak.law("sediment-strong")[2] == "sediment-weak"  # until a strong one is measured
+    assert weak.law("sediment-strong@C9")[2] == "sediment-weak"  # until a strong one is measured
     assert job_class(Job("k", "sediment_amorphous", {"cells": (2, 2, 4)})) == "sediment_amorphous"
     # a pile relaxed otherwise than by the default damped MD is a class of its own
     by_fire = Job("k", "sediment", {"cells": (2, 2, 4), "label": "C9", "method": "fire"})
-    assert job_class(by_fire) == "sediment-strong-by-fire"
+    assert job_class(by_fire) == "sediment-strong-by-fire@C9"
     longer_dt = Job("k", "sediment_amorphous", {"cells": (2, 2, 4), "dt": 0.2, "finish": "cg"})
     assert job_class(longer_dt) == "sediment_amorphous-dt0.2-finish-cg"
     md = Job("k", "sediment", {"cells": (2, 2, 4), "label": "C9", "method": "md", "dt": None})
-    assert job_class(md) == "sediment-strong"
+    assert job_class(md) == "sediment-strong@C9"
     strong = CostModel({"sediment-strong": [(64, 1.0)], "sediment_amorphous": [(64, 2.0)]})
-    assert strong.law("sediment-strong-by-fire")[2] == "sediment-strong"  # until measured
+    assert strong.law("sediment-strong-by-fire@C9")[2] == "sediment-strong"  # until measured
     assert strong.law("sediment_amorphous-dt0.2-finish-cg")[2] == "sediment_amorphous"
     assert CostModel({"sediment-strong-by-fire": [(64, 0.5)]}).predict(by_fire) == 0.5
+    # a label measured on its own takes its own law; the others the regime's
+    piles = CostModel({"sediment-strong": [(64, 1.0)], "sediment-strong@C8": [(64, 0.1)]})
+    c8 = Job("k", "sediment", {"cells": (2, 2, 4), "label": "C8"})
+    c11 = Job("k", "sediment", {"cells": (2, 2, 4), "label": "C11"})
+    assert piles.predict(c8) == pytest.approx(0.1 * 64 / 64) and piles.predict(c11) == 1.0
+    assert piles.law("sediment-strong@C11+modes")[2] == "sediment-strong"
     assert job_size(Job("k", "sediment", {"cells": (2, 3, 4)})) == 96
     assert job_size(Job("k", "amorphous", {"n": 77, "phi": 0.742})) == 77
 

@@ -4,7 +4,8 @@ anything runs (``forcehet reproduce --estimate``) and its progress bar counts pr
 seconds rather than configurations.
 
 Each job falls into a class (the protocol, the regime of disorder, the relaxation path, the
-removal steps, and whether it computes lowest modes).
+removal steps, and whether it computes lowest modes; for a sedimented pile also its label,
+whose collapse costs differ many times over within one regime).
 Within a class the cost is modelled as a power law in the particle number, t = a N^alpha,
 fitted in log-log to the measured (N, CPU s) points of that class (the calibration:
 ``costs.json`` beside this module, made by ``benchmarks/benchmark_costs.py`` from stores of
@@ -67,7 +68,10 @@ def job_class(job: Job) -> str:
         return ("A1" if float(p.get("phi", 0.0)) >= 0.70 else "A2") + modes
     if job.kind == "sediment":  # a diluted crystal's pile collapses for longer
         regime = "weak" if p.get("label") in WEAK_LABELS else "strong"
-        return f"sediment-{regime}" + _pile_relaxation(p) + modes
+        # One label's piles, "@C11": within a regime the labels' piles differ in cost by a
+        # factor of 20 at the paper's size; an unmeasured label takes the regime's law.
+        label = f"@{p['label']}" if p.get("label") else ""
+        return f"sediment-{regime}" + _pile_relaxation(p) + label + modes
     if job.kind == "sediment_amorphous":
         return job.kind + _pile_relaxation(p) + modes
     if p.get("finish"):
@@ -141,6 +145,9 @@ class CostModel:
         modes = "+modes" if cls.endswith("+modes") else ""
         base = cls.removesuffix("+modes")
         candidates = [cls]
+        if "@" in base:  # one label's class: else the law of the class over all labels
+            base = base.split("@")[0]
+            candidates.append(base + modes)
         if modes and base in FALLBACK:  # the fallback's law with modes before without
             candidates.append(FALLBACK[base] + modes)
         candidates += [base, base.split("-steps")[0], base.split("-finish")[0]]
@@ -246,15 +253,17 @@ def matched_times(here: dict, calibration: dict) -> list:
 
 def format_estimate(est: dict) -> str:
     """The estimate as a table for the terminal."""
+    width = max([20, *(len(cls) for cls in est["classes"])])
     lines = [
-        f"{'class':<20} {'jobs':>5} {'N':>16} {'each':>10} {'total':>10}  law (measured up to N)",
+        f"{'class':<{width}} {'jobs':>5} {'N':>16} {'each':>10} {'total':>10}  "
+        "law (measured up to N)",
     ]
     for cls, r in est["classes"].items():
         ns = "/".join(str(n) for n in r["n"][:3])
         src = r["law_from"] or "unmeasured"
         src += f", N <= {r['measured_up_to_n']}" if r["measured_up_to_n"] else ""
         lines.append(
-            f"{cls:<20} {r['jobs']:>5} {ns:>16} {_hms(r['seconds_each']):>10} "
+            f"{cls:<{width}} {r['jobs']:>5} {ns:>16} {_hms(r['seconds_each']):>10} "
             f"{_hms(r['seconds']):>10}  N^{r['alpha']:.2f} from {src}"
         )
     lines.append(
