@@ -68,8 +68,8 @@ def job_class(job: Job) -> str:
         return ("A1" if float(p.get("phi", 0.0)) >= 0.70 else "A2") + modes
     if job.kind == "sediment":  # a diluted crystal's pile collapses for longer
         regime = "weak" if p.get("label") in WEAK_LABELS else "strong"
-        # One label's piles, "@C11": within a regime the labels' piles differ in cost by a
-        # factor of 20 at the paper's size; an unmeasured label takes the regime's law.
+        # One label's piles, "@C11": within a regime the labels' piles differ in cost many
+        # times over (docs/performance.md); an unmeasured label takes the regime's law.
         label = f"@{p['label']}" if p.get("label") else ""
         return f"sediment-{regime}" + _pile_relaxation(p) + label + modes
     if job.kind == "sediment_amorphous":
