@@ -2,13 +2,15 @@
 --threads), at N = 15,401, 51,978 and 240,640 (protocol (i) C6 starts: fcc c^3 cells, 6%
 vacancies with default_rng(0), back to phi = 0.742, c = 16, 24, 40; --quick: c = 16 only).
 
-The thread counts alternate, each configuration measured --repeats times, best kept: on a
-machine shared with other jobs a wall-clock speed-up is depressed, so each run also records
-the CPU seconds of the calling thread and of the whole process (the pool's helpers are the
-difference), and the load average. Results must be bitwise the same on every count; the
-script checks it.
+The thread counts alternate, each configuration measured --repeats times, best kept, and
+each alternation's speed-up over its neighbouring runs kept too (their median beside the
+best's ratio). On a machine shared with other jobs a wall-clock speed-up is depressed, so
+each run also records the CPU seconds of the calling thread and of the whole process (the
+pool's helpers are the difference), and the load average. Results must be bitwise the same
+on every count; the script checks it.
 
-Run: python benchmarks/benchmark_threads.py [--quick] [--threads 1,2] [--repeats 3].
+Run: python benchmarks/benchmark_threads.py [--quick | --cells 24,40] [--threads 1,2]
+[--repeats 3].
 Also records one neighbour-list build's time (best of 5) per thread count and FIRE's list
 builds. Writes benchmarks/out/threads.json. Needs the benchmark timers: build _core with
 -DFORCEHET_BENCHMARK_TIMERS=ON (_configs.py).
@@ -82,6 +84,7 @@ def best(runs: list[dict]) -> dict:
 def main():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true", help="N = 15,401 only")
+    ap.add_argument("--cells", default=",".join(map(str, CELLS)), help="fcc cells per side")
     ap.add_argument("--threads", default="1,2")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--method", default="fire")
@@ -90,7 +93,8 @@ def main():
     require_timers()
     counts = [int(t) for t in args.threads.split(",")]
     rows = []
-    for cells in CELLS[:1] if args.quick else CELLS:
+    sizes = [int(c) for c in args.cells.split(",")]
+    for cells in CELLS[:1] if args.quick else sizes:
         p = vacancy_config(cells, 0.06, seed=0)
         evals = max(10, int(4e6 / (4 * cells**3)))
         loop = {t: [] for t in counts}
@@ -117,7 +121,7 @@ def main():
             "minimize": {t: best(mini[t]) for t in counts},
         }
         base = counts[0]
-        for part in ("force_loop", "minimize"):
+        for part, runs in (("force_loop", loop), ("minimize", mini)):
             b = row[part][base]
             for t in counts:
                 r = row[part][t]
@@ -125,6 +129,13 @@ def main():
                 # CPU of all threads against one thread's: the work threads add.
                 r["cpu_ratio"] = r["process_cpu"] / b["process_cpu"]
                 r["helper_cpu"] = r["process_cpu"] - r["thread_cpu"]
+                # Each alternation's base run over its neighbouring run on t threads: on a
+                # machine whose speed drifts over minutes, neighbours share the drift, where
+                # the best of each count may come from different moments.
+                r["paired_speedups"] = [
+                    x["wall"] / y["wall"] for x, y in zip(runs[base], runs[t], strict=True)
+                ]
+                r["paired_median"] = float(np.median(r["paired_speedups"]))
         rows.append(row)
         print(json.dumps(row), flush=True)
     out = {"method": args.method, "threads": counts, "cores": len(os.sched_getaffinity(0))}
@@ -132,10 +143,10 @@ def main():
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(out, indent=1))
     print(
-        "\n| N | part | threads | wall (s) | speed-up | main CPU | helper CPU | CPU ratio "
-        "| list build (ms) |"
+        "\n| N | part | threads | wall (s) | speed-up | paired median | main CPU | helper CPU "
+        "| CPU ratio | list build (ms) |"
     )
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for row in rows:
         for part in ("force_loop", "minimize"):
             for t in counts:
@@ -143,8 +154,8 @@ def main():
                 build = row["force_loop"][t]["build_seconds"] * 1e3
                 print(
                     f"| {row['n']:,} | {part} | {t} | {r['wall']:.4g} | {r['speedup']:.2f} | "
-                    f"{r['thread_cpu']:.4g} | {r['helper_cpu']:.4g} | {r['cpu_ratio']:.2f} "
-                    f"| {build:.3g} |"
+                    f"{r['paired_median']:.2f} | {r['thread_cpu']:.4g} | {r['helper_cpu']:.4g} "
+                    f"| {r['cpu_ratio']:.2f} | {build:.3g} |"
                 )
 
 
