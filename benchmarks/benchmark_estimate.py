@@ -15,11 +15,18 @@ is only right on the machine the store was made on, and with nothing else runnin
 predictions are multiplied by it, so a ratio of 1 means the model was right on this machine.
 Each row of --jsonl is one job: key, class, N, predicted (calibration s), predicted here,
 measured CPU s, wall s, and the record's provenance time.
+
+--workers W [W ...] also schedules the measured jobs on W workers each, handed out longest
+predicted first as `forcehet reproduce` hands them to its pool (reproduce.run_order), each
+job taking its measured processor seconds: the wall time of one run of the store's jobs on
+W single-threaded workers that do not slow each other down, for a store assembled from
+several runs.
 """
 
 from __future__ import annotations
 
 import argparse
+import heapq
 import json
 from collections import defaultdict
 from pathlib import Path
@@ -101,6 +108,18 @@ def compare(rows: list, factor: float, model: CostModel | None = None) -> tuple:
     return jobs, summary
 
 
+def schedule(jobs: list, workers: int) -> float:
+    """The makespan (s) of `jobs` (compare's rows) on `workers` workers, each job taking its
+    measured cpu_s, handed out in order of decreasing prediction, each to the worker that
+    is free first."""
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    free = [0.0] * workers
+    for j in sorted(jobs, key=lambda j: j["predicted_calibration_s"], reverse=True):
+        heapq.heappush(free, heapq.heappop(free) + j["cpu_s"])
+    return max(free)
+
+
 def format_summary(summary: dict, factor: float) -> str:
     """The class table for the terminal, with the totals."""
     lines = [
@@ -135,6 +154,7 @@ def main() -> None:
         help="this machine's time over the calibration's (default: run the speed probe now)",
     )
     ap.add_argument("--jsonl", default=None, help="write one row per job here")
+    ap.add_argument("--workers", type=int, nargs="*", default=[], help="schedule on W workers")
     args = ap.parse_args()
     if args.speed_factor is None:
         reference = load_probe_reference()
@@ -145,6 +165,14 @@ def main() -> None:
         factor = float(args.speed_factor)
     jobs, summary = compare(measured_jobs(args.store), factor)
     print(format_summary(summary, factor))
+    cpu = sum(j["cpu_s"] for j in jobs)
+    for w in args.workers:
+        span = schedule(jobs, w)
+        print(
+            f"on {w} worker(s), longest predicted first: {span:.0f} s ({span / 3600:.2f} h; "
+            f"processor time / {w} = {cpu / w / 3600:.2f} h, longest job "
+            f"{max(j['cpu_s'] for j in jobs):.0f} s)"
+        )
     if args.jsonl:
         with Path(args.jsonl).open("w") as fh:
             for j in jobs:
