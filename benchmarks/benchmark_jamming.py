@@ -15,14 +15,16 @@ benchmark_peers.py) runs from the same start with the absolute test max |F| <= 1
     python benchmarks/benchmark_jamming.py report
 
 `run` appends to benchmarks/out/jamming.json (one record per method, n and seed, replaced
-when rerun) and keeps the force samples in benchmarks/out/jamming_forces.npz; `report` prints
-the table of docs/tradeoffs.md: per method the mean over seeds, and per pair of methods the
-Kolmogorov-Smirnov distance of the pooled P(f / <f>).
+when rerun; runs in parallel processes keep each other's) and keeps the force samples in
+benchmarks/out/jamming_forces.npz; `report` prints the table of docs/tradeoffs.md: per method
+the mean over seeds, and per pair of methods the Kolmogorov-Smirnov distance of the pooled
+P(f / <f>).
 """
 
 from __future__ import annotations
 
 import argparse
+import fcntl
 import json
 import os
 import sys
@@ -85,12 +87,17 @@ def _ensemble(p: fh.Packing) -> tuple[dict, np.ndarray]:
 
 
 def _store(record: dict, f_norm: np.ndarray) -> None:
-    records, forces = _load()
-    key = f"{record['method']}_{record['n']}_{record['seed']}"
-    records = [r for r in records if f"{r['method']}_{r['n']}_{r['seed']}" != key]
-    records.append(record)
-    forces[key] = f_norm
-    _save(records, forces)
+    """Add one run's record, replacing that method's, n's and seed's. Read, change and write
+    happen under an exclusive lock so that runs in parallel processes keep each other's."""
+    OUT.mkdir(exist_ok=True)
+    with open(OUT / "jamming.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        records, forces = _load()
+        key = f"{record['method']}_{record['n']}_{record['seed']}"
+        records = [r for r in records if f"{r['method']}_{r['n']}_{r['seed']}" != key]
+        records.append(record)
+        forces[key] = f_norm
+        _save(records, forces)
 
 
 def run(method: str, n: int, seed: int) -> dict:
