@@ -156,7 +156,9 @@ def run_lammps(n: int, seed: int) -> dict:
         "wall_seconds": out["wall_time"],
         "energy": out["energy"],
         "pressure": fh.pressure(final),
-        "max_force_ratio": float(np.linalg.norm(ev.forces, axis=1).max() / ev.mean_contact_force),
+        "max_force_ratio": float(
+            np.linalg.norm(ev["forces"], axis=1).max() / ev["mean_contact_force"]
+        ),
         "jammed": None,
         **ens,
     }
