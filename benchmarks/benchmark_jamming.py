@@ -18,7 +18,9 @@ benchmark_peers.py) runs from the same start with the absolute test max |F| <= 1
 when rerun; runs in parallel processes keep each other's) and keeps the force samples in
 benchmarks/out/jamming_forces.npz; `report` prints the table of docs/tradeoffs.md: per method
 the mean over seeds, and per pair of methods the Kolmogorov-Smirnov distance of the pooled
-P(f / <f>).
+P(f / <f>). Every command takes --records PATH to keep another set of records (for
+example of another version of the core) apart from jamming.json; the force samples go
+beside it.
 """
 
 from __future__ import annotations
@@ -59,6 +61,13 @@ NEWTON_KEYS = (
 )
 
 
+def _use_records(path: Path) -> None:
+    """Keep the records in path (and the force samples beside it) instead of jamming.json."""
+    global RECORDS, FORCES
+    RECORDS = path
+    FORCES = path.with_name(path.stem + "_forces.npz")
+
+
 def _load() -> tuple[list, dict]:
     records = json.loads(RECORDS.read_text()) if RECORDS.exists() else []
     forces = dict(np.load(FORCES)) if FORCES.exists() else {}
@@ -66,11 +75,11 @@ def _load() -> tuple[list, dict]:
 
 
 def _save(records: list, forces: dict) -> None:
-    OUT.mkdir(exist_ok=True)
+    RECORDS.parent.mkdir(exist_ok=True)
     tmp = RECORDS.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(records, indent=1))
     tmp.replace(RECORDS)
-    tmp = FORCES.with_name("jamming_forces.tmp.npz")
+    tmp = FORCES.with_name(FORCES.stem + ".tmp.npz")
     np.savez_compressed(tmp, **forces)
     tmp.replace(FORCES)
 
@@ -89,8 +98,8 @@ def _ensemble(p: fh.Packing) -> tuple[dict, np.ndarray]:
 def _store(record: dict, f_norm: np.ndarray) -> None:
     """Add one run's record, replacing that method's, n's and seed's. Read, change and write
     happen under an exclusive lock so that runs in parallel processes keep each other's."""
-    OUT.mkdir(exist_ok=True)
-    with open(OUT / "jamming.lock", "w") as lock:
+    RECORDS.parent.mkdir(exist_ok=True)
+    with open(RECORDS.with_suffix(".lock"), "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         records, forces = _load()
         key = f"{record['method']}_{record['n']}_{record['seed']}"
@@ -225,7 +234,10 @@ def main() -> None:
     b.add_argument("--n", type=int, default=16384)
     c = sub.add_parser("report")
     c.add_argument("--n", type=int, default=16384)
+    for parser in (a, b, c):
+        parser.add_argument("--records", type=Path, default=RECORDS, help="records file")
     args = ap.parse_args()
+    _use_records(args.records)
     if args.cmd == "run":
         for s in args.seeds:
             print(json.dumps(run(args.method, args.n, s)), flush=True)

@@ -31,6 +31,7 @@ from forcehet.system.contact_network import contacts
 from forcehet.system.lattice import MAX_PARTICLES, PHI_FCC, cell_counts, fcc
 from forcehet.system.model import Model, as_model
 from forcehet.system.packing import Packing
+from forcehet.system.space_order import space_order
 
 __all__ = [
     "DEFAULT_GRAVITY",
@@ -385,8 +386,8 @@ def sediment_amorphous(
     _check_load(gravity, n * np.pi / 6.0 / (0.64 * width * width))
     height = n * np.pi / 6.0 / (phi_initial * width * width)
     rng = np.random.default_rng(seed)
-    x = rng.uniform(0.0, 1.0, size=(n, 3)) * np.array([width, width, height])
     box = np.array([width, width, height])
+    x = space_order(rng.uniform(0.0, 1.0, size=(n, 3)) * box, np.full(n, 0.5), box)
     loose = Packing(x, np.full(n, 0.5), box, (True, True, False))
     # Remove the overlaps of the random start at zero gravity (E -> 0 well below jamming).
     spread = minimize(loose, ftol=0.5, force_tol=1e-12, model=scene.pair)

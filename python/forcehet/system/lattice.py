@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from forcehet._validate import integer, real_number
+from forcehet._validate import choice, integer, real_number
 from forcehet.system.packing import Packing
+from forcehet.system.space_order import space_order
 
 #: Close-packed fcc packing fraction sqrt(2) pi / 6 (touching spheres).
 PHI_FCC = np.sqrt(2.0) * np.pi / 6.0
@@ -57,20 +58,28 @@ def fcc(cells=1, phi: float = 0.742, diameter: float = 1.0) -> Packing:
     return Packing(positions, radii, np.array([nx, ny, nz], float) * side)
 
 
-def random_packing(n: int, phi: float, seed: int, radii=None) -> Packing:
+def random_packing(n: int, phi: float, seed: int, radii=None, order: str = "space") -> Packing:
     """N uniformly random centres in a periodic cubic box at packing fraction phi.
 
     Args:
         n: number of particles, >= 1.
         phi: packing fraction in (0, 1).
         seed: seed of numpy's default_rng (the only source of randomness).
-        radii: (N,) radii; default 0.5 (monodisperse, d = 1).
+        radii: (N,) radii; default 0.5 (monodisperse, d = 1). Particle i keeps radii[i].
+        order: "space" (default): the centres drawn are numbered cell by cell among the
+            particles of each radius (forcehet.system.space_order), which makes every force
+            evaluation on the packing faster and lets threads share it; "drawn": in the
+            order drawn, as earlier versions numbered them. The same centres either way.
     """
     n = integer(n, "n", low=1, high=MAX_PARTICLES)
     phi = real_number(phi, "phi", low=0.0, high=1.0, low_open=True, high_open=True)
     seed = integer(seed, "seed", low=0)
+    order = choice(order, "order", ("space", "drawn"))
     r = np.full(n, 0.5) if radii is None else np.asarray(radii, dtype=float)
     volume = np.pi / 6.0 * np.sum((2.0 * r) ** 3) / phi
     side = volume ** (1.0 / 3.0)
     rng = np.random.default_rng(seed)
-    return Packing(rng.uniform(0.0, side, size=(n, 3)), r, np.full(3, side))
+    x = rng.uniform(0.0, side, size=(n, 3))
+    box = np.full(3, side)
+    p = Packing(x, r, box)  # validates the radii before space_order reads them
+    return p if order == "drawn" else p.with_positions(space_order(x, p.radii, box))
