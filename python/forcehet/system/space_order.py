@@ -21,8 +21,9 @@ def space_order(positions: np.ndarray, radii: np.ndarray, box: np.ndarray) -> np
     The box is cut into cells at least one largest diameter wide; cells are numbered x
     fastest, then y, then z, and the particles of one radius take their centres in that cell
     order (within a cell in their given order). Radii stay where they are, so particle i keeps
-    its radius and only the centres trade places among particles of the same radius: for
-    centres drawn independently of the radii, the packing has the same distribution.
+    its radius and only the centres trade places among particles of the same radius: the
+    packing is the same set of spheres, numbered otherwise, and every quantity that does not
+    depend on the numbering (energy, forces as a set, contacts, P(f), g(r)) is unchanged.
 
     Args:
         positions: (N, 3) centres, float64, inside [0, box) along each axis.
