@@ -23,7 +23,8 @@ def space_order(positions: np.ndarray, radii: np.ndarray, box: np.ndarray) -> np
     order (within a cell in their given order). Radii stay where they are, so particle i keeps
     its radius and only the centres trade places among particles of the same radius: the
     packing is the same set of spheres, numbered otherwise, and every quantity that does not
-    depend on the numbering (energy, forces as a set, contacts, P(f), g(r)) is unchanged.
+    depend on the numbering (the contacts and their forces, P(f), g(r); energy and stress up to
+    the order of their sums) is unchanged.
 
     Args:
         positions: (N, 3) centres, float64, inside [0, box) along each axis.
