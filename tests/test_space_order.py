@@ -72,3 +72,6 @@ def test_random_packing_rejects_an_unknown_order():
 def test_space_order_rejects_mismatched_shapes():
     with pytest.raises(ValueError, match="positions"):
         space_order(np.zeros((4, 3)), np.full(5, 0.5), np.ones(3))
+    for box in (np.ones(2), np.array([1.0, 0.0, 1.0]), np.array([1.0, np.inf, 1.0])):
+        with pytest.raises(ValueError, match="box"):
+            space_order(np.zeros((4, 3)), np.full(4, 0.5), box)

@@ -41,6 +41,8 @@ def space_order(positions: np.ndarray, radii: np.ndarray, box: np.ndarray) -> np
         raise ValueError(
             f"positions must be (N, 3) and radii (N,), got {positions.shape} and {radii.shape}"
         )
+    if box.shape != (3,) or not np.all(np.isfinite(box) & (box > 0)):
+        raise ValueError(f"box must be three finite sides > 0, got {box!r}")
     if positions.shape[0] == 0:
         return positions.copy()
     cells = np.maximum(np.floor(box / (2.0 * radii.max())), 1).astype(np.int64)
