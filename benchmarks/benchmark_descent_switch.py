@@ -31,7 +31,7 @@ import numpy as np
 from scipy.stats import ks_2samp
 
 import forcehet as fh
-from forcehet.system.contact_network import contacts
+from benchmark_jamming import ensemble
 
 OUT = Path(__file__).resolve().parent / "out"
 PHI = 0.64
@@ -59,8 +59,7 @@ def run(n: int, seed: int, variant: str, out: Path, order: str) -> dict:
     t0 = time.process_time()
     r, fire_evaluations, evaluations = relax(p, variant)
     cpu = time.process_time() - t0
-    c = contacts(r.packing)
-    f = c.force[c.backbone]
+    ens, f_norm = ensemble(r.packing)
     record = {
         "n": n,
         "seed": seed,
@@ -72,14 +71,13 @@ def run(n: int, seed: int, variant: str, out: Path, order: str) -> dict:
         "cpu_seconds": cpu,
         "energy": r.energy,
         "pressure": r.pressure,
-        "z_mean": c.z_mean,
-        "rattler_fraction": c.rattler_fraction,
+        **ens,
         "max_force_ratio": r.max_force / r.mean_contact_force,
         "version": fh.__version__,
     }
     forces = OUT / "descent_switch_forces"
     forces.mkdir(parents=True, exist_ok=True)
-    np.save(forces / f"{variant}_{order}_{n}_{seed}.npy", f / f.mean())
+    np.save(forces / f"{variant}_{order}_{n}_{seed}.npy", f_norm)
     with open(out, "a") as fh_out:
         fh_out.write(json.dumps(record) + "\n")
     return record

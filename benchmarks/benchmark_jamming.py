@@ -84,7 +84,9 @@ def _save(records: list, forces: dict) -> None:
     tmp.replace(FORCES)
 
 
-def _ensemble(p: fh.Packing) -> tuple[dict, np.ndarray]:
+def ensemble(p: fh.Packing) -> tuple[dict, np.ndarray]:
+    """The minimum's ensemble figures (backbone z, rattler fraction, contacts, backbone <f>)
+    and its backbone contact forces f / <f>, shape (backbone contacts,)."""
     c = contacts(p)
     f = c.force[c.backbone]
     return {
@@ -114,7 +116,7 @@ def run(method: str, n: int, seed: int) -> dict:
     res = amorphous(n, PHI, seed=seed, method=method, max_steps=10_000_000)
     cpu, wall = time.process_time() - t0, time.perf_counter() - w0
     m = res.minimization
-    ens, f_norm = _ensemble(res.packing)
+    ens, f_norm = ensemble(res.packing)
     record = {
         "method": method,
         "n": n,
@@ -151,7 +153,7 @@ def run_lammps(n: int, seed: int) -> dict:
     out = lmp.minimize("fire", 1e-10 * mean_force, max_iter=10_000_000)
     cpu = time.process_time() - t0
     final = p.with_positions(lmp.positions())
-    ens, f_norm = _ensemble(final)
+    ens, f_norm = ensemble(final)
     ev = fh.evaluate(final)
     record = {
         "method": "lammps_fire",
