@@ -251,6 +251,29 @@ def test_just_above_jamming_contact_count_is_exact():
     _check_zero_modes(q)
 
 
+@pytest.mark.parametrize("method", ["fire", "cg", "lbfgs", "newton"])
+def test_a_hair_below_jamming_stops_at_round_off(method):
+    """Unjammed near phi_J, the last overlaps relax towards nothing without opening, and the
+    relative test max |F_i| <= ftol <F> never holds (<F> shrinks with the forces). The run
+    ends once max |F_i| is the round-off of a contact force, 2 k eps X (X the box's longest
+    side, the coordinate scale here), converged as "round_off", long before max_steps; a
+    jammed packing from the same kind of start still ends on the relative test."""
+    start = fh.random_packing(128, 0.61, seed=1)
+    r = fh.minimize(start, method, max_steps=20_000)
+    floor = 2.0 * EPS * max(start.box.max(), np.abs(start.positions).max())
+    assert (r.converged, r.stopped_by) == (True, "round_off")
+    assert r.steps < 5_000
+    assert r.max_force <= floor
+    assert np.linalg.norm(fh.forces(r.packing), axis=1).max() <= floor
+    assert r.energy / start.n < 1e-28  # overlaps of ~1e-15 d0 or less: no solid
+    assert fh.pressure(r.packing) < 1e-12  # eight orders below the jammed one below
+
+    jammed_start = fh.random_packing(128, 0.64, seed=0)
+    r = fh.minimize(jammed_start, method, max_steps=20_000)
+    assert (r.converged, r.stopped_by) == (True, "force")
+    assert r.max_force <= 1e-10 * r.mean_contact_force and fh.pressure(r.packing) > 1e-4
+
+
 def test_jammed_at_a_target_pressure():
     res = jammed(256, pressure=1e-6, seed=2)
     assert res.pressure == pytest.approx(1e-6, rel=0.05)

@@ -146,7 +146,8 @@ struct CgParams {
 
 struct MinimizeResult {
   bool converged = false;
-  std::string stopped_by;  ///< "force", "energy", "max_steps", "stalled", "interrupted"
+  std::string stopped_by;  ///< "force", "energy", "round_off", "max_steps", "stalled",
+                           ///< "interrupted"
   long steps = 0;
   long evaluations = 0;
   long list_builds = 0;
@@ -191,6 +192,17 @@ inline const char* converged_by(const StopCriteria& stop, double fmax, double me
   if (stop.etol > 0.0 && std::abs(ev.energy - e_before) <= stop.etol * std::abs(ev.energy))
     return "energy";
   return nullptr;
+}
+
+/// The round-off of a net force: a harmonic contact's 2 k delta with the overlap delta off by
+/// the coordinates' round-off eps X (X the coordinate scale: the box's longest side or the
+/// largest coordinate). A max |F_i| at or below it cannot be told from no force at all. An
+/// unjammed packing whose last overlaps have relaxed to round-off ends there: its relative
+/// test max |F_i| <= ftol <F> never holds, since <F> shrinks with the forces.
+template <class FF>
+double force_roundoff(const FF& ff, ConstPositionsRef x) {
+  const double scale = std::max(ff.box().length.maxCoeff(), x.cwiseAbs().maxCoeff());
+  return 2.0 * ff.potential().k * std::numeric_limits<double>::epsilon() * scale;
 }
 
 /// Energies above this are a runaway; k the stiffness, the unit of the floor (k d0^2).
@@ -317,10 +329,11 @@ MinimizeResult run_minimizer(FF& ff, PositionsRef x, const StopCriteria& stop, M
   detail::check_finite(s.ev, s.e_limit, 0);
   detail::check_start(s.fmax);
   s.mean_force = s.ev.mean_contact_force();
+  const double roundoff = detail::force_roundoff(ff, x);
   r.stopped_by = "max_steps";
-  if (stop.forces_converged(s.fmax, s.mean_force)) {
+  if (stop.forces_converged(s.fmax, s.mean_force) || s.fmax <= roundoff) {
     r.converged = true;
-    r.stopped_by = "force";
+    r.stopped_by = stop.forces_converged(s.fmax, s.mean_force) ? "force" : "round_off";
   }
   Monitor monitor(hooks, stop.progress_every);
   while (!r.converged && s.step < stop.max_steps) {
@@ -343,6 +356,7 @@ MinimizeResult run_minimizer(FF& ff, PositionsRef x, const StopCriteria& stop, M
                           ? detail::converged_by(stop, s.fmax, s.mean_force, s.ev, e_before)
                       : stop.forces_converged(s.fmax, s.mean_force) ? "force"
                                                                     : nullptr;
+    if (!why && s.fmax <= roundoff) why = "round_off";
     if (why) {
       r.converged = true;
       r.stopped_by = why;

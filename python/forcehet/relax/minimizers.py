@@ -71,7 +71,9 @@ def minimize(
             where the finished quench lands against the quench alone). The result's steps,
             evaluations, list builds and wall time are both phases' sums; its extra holds
             finish, settle_ftol, md_steps and finish_steps.
-        ftol: relative force tolerance in (0, 1): stop at max_i |F_i| <= ftol <F>.
+        ftol: relative force tolerance in (0, 1): stop at max_i |F_i| <= ftol <F>, or
+            once max_i |F_i| is no more than round-off (stopped_by "round_off", as an
+            unjammed packing ends; MinimizeResult).
         max_steps: iteration limit in [1, 2^62]; reaching it warns ConvergenceWarning.
         model: the Model (potential, k, skin, and gravity and a base for a packing with z
             open); None: the study's harmonic spheres. Every method but "newton" (whose

@@ -31,8 +31,12 @@ class MinimizeResult:
     Attributes:
         packing: the final Packing.
         converged: whether the stopping test was met.
-        stopped_by: which test ended it: "force", "energy", "max_steps", "stalled",
-            "interrupted"; a quench (method "md") says "static" when it met its test.
+        stopped_by: which test ended it: "force", "energy", "round_off", "max_steps",
+            "stalled", "interrupted"; a quench (method "md") says "static" when it met its
+            test. "round_off" (converged): max_i |F_i| fell to the round-off of a contact
+            force, 2 k eps X (X the box's longest side or the largest coordinate), before
+            the force test held; below it a force cannot be told from none. An unjammed
+            packing near phi_J ends so, its last overlaps relaxed to ~eps X.
         steps, evaluations, list_builds: iterations, force evaluations, neighbour-list builds.
         energy: final E (k d0^2); max_force: final max_i |F_i|; mean_contact_force: <F>.
         pressure: static pressure (k / d0); stress: (3, 3).
