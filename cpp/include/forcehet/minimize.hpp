@@ -331,9 +331,12 @@ MinimizeResult run_minimizer(FF& ff, PositionsRef x, const StopCriteria& stop, M
   s.mean_force = s.ev.mean_contact_force();
   const double roundoff = detail::force_roundoff(ff, x);
   r.stopped_by = "max_steps";
-  if (stop.forces_converged(s.fmax, s.mean_force) || s.fmax <= roundoff) {
+  if (stop.forces_converged(s.fmax, s.mean_force)) {
     r.converged = true;
-    r.stopped_by = stop.forces_converged(s.fmax, s.mean_force) ? "force" : "round_off";
+    r.stopped_by = "force";
+  } else if (s.fmax <= roundoff) {
+    r.converged = true;
+    r.stopped_by = "round_off";
   }
   Monitor monitor(hooks, stop.progress_every);
   while (!r.converged && s.step < stop.max_steps) {
