@@ -274,6 +274,32 @@ def test_a_hair_below_jamming_stops_at_round_off(method):
     assert r.max_force <= 1e-10 * r.mean_contact_force and fh.pressure(r.packing) > 1e-4
 
 
+def test_a_quench_a_hair_below_jamming_stops_at_round_off():
+    """The damped MD quench has the same trap, with a floor of its own: each step rounds
+    the positions again, so its forces jiggle at one to two times the minimisers' floor and
+    its static test never holds. It ends once max |F_i| <= 4 * 2 k eps X with K / N at most
+    that floor squared over k, converged as "round_off", and so does a quench finished by
+    a minimiser; a jammed packing still ends on the static test."""
+    start = fh.random_packing(128, 0.61, seed=1)
+    floor = 4 * 2.0 * EPS * max(start.box.max(), np.abs(start.positions).max())
+    r = fh.minimize(start, "md", max_steps=200_000)
+    assert (r.converged, r.stopped_by) == (True, "round_off")
+    assert r.steps < 50_000
+    assert r.max_force <= floor
+    assert np.linalg.norm(fh.forces(r.packing), axis=1).max() <= floor
+    assert r.extra["kinetic"] <= floor**2 * start.n
+    # E ~ F^2 / k per contact: the minimisers' bound times the floor's factor squared.
+    assert r.energy / start.n < 16e-28 and fh.pressure(r.packing) < 1e-12
+
+    finished = fh.minimize(start, "md", max_steps=200_000, finish="cg", settle_ftol=1e-3)
+    assert finished.converged and finished.stopped_by == "round_off"
+    assert finished.energy / start.n < 16e-28
+
+    r = fh.minimize(fh.random_packing(128, 0.64, seed=0), "md", max_steps=200_000)
+    assert (r.converged, r.stopped_by) == (True, "static")
+    assert r.max_force <= 1e-10 * r.mean_contact_force and fh.pressure(r.packing) > 1e-4
+
+
 def test_jammed_at_a_target_pressure():
     res = jammed(256, pressure=1e-6, seed=2)
     assert res.pressure == pytest.approx(1e-6, rel=0.05)

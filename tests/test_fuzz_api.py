@@ -441,6 +441,7 @@ def test_minimize_is_finite_or_refused(p, method, model, ftol, force_tol, max_st
         assert r.stopped_by in (
             "force",
             "energy",
+            "round_off",
             "max_steps",
             "stalled",
             "interrupted",

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <string>
 #include <type_traits>
 #include <vector>
 
@@ -127,6 +128,32 @@ TEST_CASE("a damped particle rests on the base at overlap m g / (2 k)") {
   const MdResult r = run_md(ff, x, v, p, stability_limit(2.0 * k), k);
   REQUIRE(r.stopped_by == "static");
   CHECK(0.5 - x(0, 2) == Approx(g / (2.0 * k)).epsilon(1e-9));
+}
+
+TEST_CASE("a quench ends at round-off only when its force tolerance lies below the floor") {
+  using detail::quench_stop;
+  MdParams p;  // relative test: f_tol = ftol <F>, ke_tol = f_tol^2 / k
+  p.ftol = 1e-10;
+  const double k = 2.0, floor = 1e-14;
+  const int n = 100;
+  // <F> = 1: f_tol = 1e-10 lies far above the floor, and only the static test decides.
+  CHECK(std::string(quench_stop(p, 0.0, n, 1e-10, 1.0, k, floor)) == "static");
+  CHECK(quench_stop(p, 0.0, n, 2e-10, 1.0, k, floor) == nullptr);
+  CHECK(quench_stop(p, 1e-20 * n, n, 1e-10, 1.0, k, floor) == nullptr);  // still moving
+  // <F> = 1e-15 (an unjammed packing's last overlaps): f_tol = 1e-25, below the floor.
+  CHECK(std::string(quench_stop(p, 0.0, n, 9e-15, 1e-15, k, floor)) == "round_off");
+  CHECK(quench_stop(p, 0.0, n, 2e-14, 1e-15, k, floor) == nullptr);
+  // The kinetic floor is floor^2 / k per particle: at it the quench stops, above it not.
+  CHECK(std::string(quench_stop(p, 0.5e-28 * n, n, 9e-15, 1e-15, k, floor)) == "round_off");
+  CHECK(quench_stop(p, 1e-28 * n, n, 9e-15, 1e-15, k, floor) == nullptr);
+  // An absolute force_tol above the floor is met as asked, never replaced by the floor.
+  p.force_tol = 2e-14;
+  p.ke_tol = 1e-40;
+  CHECK(quench_stop(p, 1e-30 * n, n, 5e-15, 1e-15, k, floor) == nullptr);
+  CHECK(std::string(quench_stop(p, 1e-40 * n, n, 5e-15, 1e-15, k, floor)) == "static");
+  // One below it gives way to the floor, with the kinetic tolerance raised to floor^2 / k.
+  p.force_tol = 1e-20;
+  CHECK(std::string(quench_stop(p, 1e-30 * n, n, 5e-15, 1e-15, k, floor)) == "round_off");
 }
 
 TEST_CASE("bad parameters are refused") {

@@ -18,6 +18,7 @@
 // are refused. The default dt = 0.1 / sqrt(k) has omega_max dt <= 0.69 (0.4 in fcc).
 #pragma once
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -50,7 +51,7 @@ struct MdParams {
   double temperature = 0.0;  ///< Langevin T >= 0 (k_B = 1, units k d0^2); needs gamma > 0
   std::uint64_t seed = 0;    ///< seed of the Langevin noise
   long max_steps = 10000;
-  bool stop_when_static = false;  ///< stop at the static criterion below (the quench)
+  bool stop_when_static = false;  ///< stop at the static (or round-off) test below (the quench)
   double ftol = 1e-10;            ///< static: max |F_i| <= ftol <F> ...
   double force_tol = 0.0;         ///< ... or, when > 0, max |F_i| <= force_tol (units k d0)
   double ke_tol = 0.0;            ///< static also needs K / N <= ke_tol (k d0^2); 0: F_tol^2 / k
@@ -75,8 +76,8 @@ struct MdParams {
 };
 
 struct MdResult {
-  bool converged = false;  ///< static criterion met (always false unless stop_when_static)
-  std::string stopped_by;  ///< "static", "steps" (ran max_steps), "interrupted"
+  bool converged = false;  ///< static or round-off test met (always false unless stop_when_static)
+  std::string stopped_by;  ///< "static", "round_off", "steps" (ran max_steps), "interrupted"
   long steps = 0;
   long evaluations = 0;
   long list_builds = 0;
@@ -92,11 +93,36 @@ struct MdResult {
 
 namespace detail {
 
-inline bool is_static(const MdParams& p, double kinetic, int n, double fmax, double mean_f,
-                      double k) {
+/// The quench's static test, max |F_i| <= f and K / N <= ke, as the parameters ask it.
+struct StaticTolerances {
+  double force;    ///< force_tol, or ftol <F>
+  double kinetic;  ///< ke_tol, or force^2 / k
+};
+
+inline StaticTolerances static_tolerances(const MdParams& p, double mean_f, double k) {
   const double f_tol = p.force_tol > 0.0 ? p.force_tol : p.ftol * mean_f;
-  const double ke_tol = p.ke_tol > 0.0 ? p.ke_tol : f_tol * f_tol / k;
-  return fmax <= f_tol && kinetic <= ke_tol * n;
+  return {f_tol, p.ke_tol > 0.0 ? p.ke_tol : f_tol * f_tol / k};
+}
+
+/// How far above the minimisers' force round-off (force_roundoff) a quench may end. Each
+/// step rounds the positions again (x += dt/2 v), so on an unjammed packing whose last
+/// overlaps have relaxed to ~eps X the damped dynamics keeps max |F_i| jiggling at one to
+/// a few times that floor, with K / N at a few floor^2 / k, and never meets the relative
+/// static test (<F> shrinks with the forces). docs/physics.md gives the measured plateau.
+inline constexpr double kQuenchRoundoffFactor = 4.0;
+
+/// Which test, if any, ends a quench: "static", or "round_off" when the force tolerance
+/// asked lies below `floor` (kQuenchRoundoffFactor times the force round-off) and the
+/// packing has come down to it: max |F_i| <= floor, with K / N at most the larger of the
+/// kinetic tolerance and floor^2 / k (the kinetic energy the round-off forces feed), so
+/// that a packing still moving does not stop on it.
+inline const char* quench_stop(const MdParams& p, double kinetic, int n, double fmax, double mean_f,
+                               double k, double floor) {
+  const StaticTolerances tol = static_tolerances(p, mean_f, k);
+  if (fmax <= tol.force && kinetic <= tol.kinetic * n) return "static";
+  if (tol.force < floor && fmax <= floor && kinetic <= std::max(tol.kinetic, floor * floor / k) * n)
+    return "round_off";
+  return nullptr;
 }
 
 }  // namespace detail
@@ -134,9 +160,15 @@ MdResult run_md(FF& ff, PositionsRef x, PositionsRef v, const MdParams& p, doubl
   detail::check_start(fmax);
   r.stopped_by = "steps";
   long step = 0;
-  if (p.stop_when_static && detail::is_static(p, kin, n, fmax, ev.mean_contact_force(), k)) {
-    r.converged = true;
-    r.stopped_by = "static";
+  const double roundoff = detail::kQuenchRoundoffFactor * detail::force_roundoff(ff, x);
+  auto static_test = [&] {
+    return detail::quench_stop(p, kin, n, fmax, ev.mean_contact_force(), k, roundoff);
+  };
+  if (p.stop_when_static) {
+    if (const char* why = static_test()) {
+      r.converged = true;
+      r.stopped_by = why;
+    }
   }
   Monitor monitor(hooks, p.progress_every);
   while (!r.converged && step < p.max_steps) {
@@ -154,9 +186,9 @@ MdResult run_md(FF& ff, PositionsRef x, PositionsRef v, const MdParams& p, doubl
     if (p.record_every > 0 && step % p.record_every == 0) record(step);
     if (p.stop_when_static) {
       fmax = max_force(f);
-      if (detail::is_static(p, kin, n, fmax, ev.mean_contact_force(), k)) {
+      if (const char* why = static_test()) {
         r.converged = true;
-        r.stopped_by = "static";
+        r.stopped_by = why;
         break;
       }
     }

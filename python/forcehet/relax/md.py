@@ -89,7 +89,8 @@ class MdRun:
         trace: dict of arrays "step", "time", "energy", "kinetic" every record_every steps
             (empty arrays when record_every = 0).
         steps, evaluations, list_builds, wall_time (s in the core), converged / stopped_by
-        ("static", "steps", "interrupted"), max_force, contacts, params (everything asked).
+        ("static", "round_off", "steps", "interrupted"), max_force, contacts, params
+        (everything asked).
     """
 
     packing: Packing
@@ -305,8 +306,12 @@ def quench(
             at rest).
 
     Returns:
-        MinimizeResult with method "md", stopped_by "static" when converged (else
-        "max_steps" or "interrupted", as the minimisers say it, with a ConvergenceWarning);
+        MinimizeResult with method "md", stopped_by "static" when converged, or
+        "round_off" (converged) when the force tolerance asked lies below the quench's
+        round-off floor 4 * 2 k eps X (X the box's longest side or the largest coordinate)
+        and max |F_i| has come down to it with K / N at most the floor squared over k (an
+        unjammed packing's last overlaps); else "max_steps" or "interrupted", as the
+        minimisers say it, with a ConvergenceWarning;
         extra holds damping, dt, kinetic energy, gravity and base_z.
     """
     if unknown:

@@ -36,7 +36,9 @@ class MinimizeResult:
             test. "round_off" (converged): max_i |F_i| fell to the round-off of a contact
             force, 2 k eps X (X the box's longest side or the largest coordinate), before
             the force test held; below it a force cannot be told from none. An unjammed
-            packing near phi_J ends so, its last overlaps relaxed to ~eps X.
+            packing near phi_J ends so, its last overlaps relaxed to ~eps X. A quench's
+            floor is 4 * 2 k eps X, with K / N at most that squared over k, and applies
+            when the force tolerance asked lies below it.
         steps, evaluations, list_builds: iterations, force evaluations, neighbour-list builds.
         energy: final E (k d0^2); max_force: final max_i |F_i|; mean_contact_force: <F>.
         pressure: static pressure (k / d0); stress: (3, 3).
