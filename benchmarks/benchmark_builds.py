@@ -9,6 +9,9 @@ Cases (single-threaded, processor time of the run):
   a2-full    L-BFGS on A2, seeds --seeds, to the default max |F| <= 1e-10 <F> (minutes each)
   cg-c16     CG on protocol (i)'s C6 start, fcc 16^3 cells (N = 15,401), to 1e-13
   cg-c24     the same with 24^3 cells (N = 51,978)
+  fire-c24-2t, fire-c40-2t
+             FIRE on two threads on the C6 start with 24^3 and 40^3 cells (N = 51,978 and
+             240,640) to 1e-13, as benchmark_threads.py runs it; compared by wall time
 
 A baseline build, e.g. of commit d419573:
   git worktree add /tmp/baseline d419573 && cd /tmp/baseline && \\
@@ -36,13 +39,14 @@ CASES = ["a2-window", "cg-c16", "cg-c24"]
 
 
 def run_case(case: str, seed: int) -> dict:
-    """One minimisation of `case` in this process, with its processor time and bits."""
+    """One minimisation of `case` in this process, with its processor and wall time and
+    bits."""
     import numpy as np
 
     import forcehet as fh
     from _configs import jamming_config, vacancy_config
 
-    fh.set_num_threads(1)
+    fh.set_num_threads(2 if case.endswith("-2t") else 1)
     if case == "a2-window":
         p = jamming_config(16384, seed=seed)
         # The start of the window, made once by the first build that runs and read by both.
@@ -57,13 +61,17 @@ def run_case(case: str, seed: int) -> dict:
     elif case in ("cg-c16", "cg-c24"):
         p = vacancy_config(int(case[-2:]), 0.06, seed=seed)
         method, options = "cg", {"force_tol": 1e-13}
+    elif case in ("fire-c24-2t", "fire-c40-2t"):
+        p = vacancy_config(int(case[6:8]), 0.06, seed=seed)
+        method, options = "fire", {"force_tol": 1e-13}
     else:
         raise SystemExit(f"unknown case {case!r}")
-    t = time.process_time()
+    t, w = time.process_time(), time.perf_counter()
     r = fh.minimize(p, method, **options)
-    cpu = time.process_time() - t
+    cpu, wall = time.process_time() - t, time.perf_counter() - w
     return {
         "cpu": cpu,
+        "wall": wall,
         "steps": int(r.steps),
         "evaluations": int(r.evaluations),
         "energy": float(r.energy),
@@ -108,14 +116,18 @@ def main():
             for _ in range(repeats):
                 for name, path in builds.items():
                     runs[name].append(in_process(path, case, seed))
-            best = {name: min(r, key=lambda x: x["cpu"]) for name, r in runs.items()}
+            # One thread: processor time; two threads: the wall time they share.
+            clock = "wall" if case.endswith("-2t") else "cpu"
+            best = {name: min(r, key=lambda x: x[clock]) for name, r in runs.items()}
             row = {
                 "case": case,
                 "seed": seed,
                 "same_bits": len({r["bits"] for rs in runs.values() for r in rs}) == 1,
                 "evaluations": best["this"]["evaluations"],
+                "clock": clock,
                 "cpu": {name: [r["cpu"] for r in rs] for name, rs in runs.items()},
-                "ratio": best["baseline"]["cpu"] / best["this"]["cpu"],
+                "wall": {name: [r["wall"] for r in rs] for name, rs in runs.items()},
+                "ratio": best["baseline"][clock] / best["this"][clock],
                 "load_average": os.getloadavg(),
             }
             rows.append(row)
@@ -125,14 +137,15 @@ def main():
         json.dumps({"baseline": str(builds["baseline"]), "rows": rows}, indent=1)
     )
     print(
-        "\n| case | seed | evaluations | baseline CPU s (best) | this CPU s (best) | ratio "
+        "\n| case | seed | evaluations | clock | baseline s (best) | this s (best) | ratio "
         "| same bits |"
     )
-    print("| --- | --- | --- | --- | --- | --- | --- |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in rows:
-        b, t = min(r["cpu"]["baseline"]), min(r["cpu"]["this"])
+        b, t = min(r[r["clock"]]["baseline"]), min(r[r["clock"]]["this"])
         print(
-            f"| {r['case']} | {r['seed']} | {r['evaluations']:,} | {b:.3f} | {t:.3f} | "
+            f"| {r['case']} | {r['seed']} | {r['evaluations']:,} | {r['clock']} | {b:.3f} | "
+            f"{t:.3f} | "
             f"{r['ratio']:.3f}x | {r['same_bits']} |"
         )
 

@@ -170,8 +170,12 @@ struct PairRows {
         max_move2(max_move * max_move) {}
 
   /// False (and nothing summed) when particle i moved more than max_move from reference.
+  /// Always inlined: in a span's task (run through the pool's function pointer) the compiler
+  /// kept it out of line, a call per row on the threaded loop's path alone
+  /// (docs/performance.md, "Threads inside one call").
   template <RowOut O>
-  bool row(int i, double* __restrict q_out, PairSums& acc, SpanOut* span = nullptr) const {
+  [[gnu::always_inline]] bool row(int i, double* __restrict q_out, PairSums& acc,
+                                  SpanOut* span = nullptr) const {
     // Locals shadowing the members: through the pointers, every store to f might alias the
     // members (and the sums and the potential's parameters), and the compiler would reload
     // them for each pair.
