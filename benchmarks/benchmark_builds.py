@@ -3,7 +3,7 @@ baseline's (another revision built in place), each run in its own process, the t
 alternating, so that a slow spell of a shared machine falls on both alike. Every pair of runs
 must end in the same bits (the script checks the positions' hash); what differs is the time.
 
-Cases (single-threaded, processor time of the run):
+Cases (one thread and the run's processor time, unless they say otherwise):
   a2-window  L-BFGS on A2 (phi = 0.64, N = 16,384, seed 0) for 3,000 steps from the state
              after its first 30,000 (the near-jamming descent, past the early list rebuilds)
   a2-full    L-BFGS on A2, seeds --seeds, to the default max |F| <= 1e-10 <F> (minutes each)
