@@ -9,9 +9,11 @@ Cases (one thread and the run's processor time, unless they say otherwise):
   a2-full    L-BFGS on A2, seeds --seeds, to the default max |F| <= 1e-10 <F> (minutes each)
   cg-c16     CG on protocol (i)'s C6 start, fcc 16^3 cells (N = 15,401), to 1e-13
   cg-c24     the same with 24^3 cells (N = 51,978)
+  fire-c24, fire-c40
+             FIRE on the C6 start with 24^3 and 40^3 cells (N = 51,978 and 240,640) to
+             1e-13, as benchmark_threads.py runs it
   fire-c24-2t, fire-c40-2t
-             FIRE on two threads on the C6 start with 24^3 and 40^3 cells (N = 51,978 and
-             240,640) to 1e-13, as benchmark_threads.py runs it; compared by wall time
+             the same on two threads; compared by wall time
 
 A baseline build, e.g. of commit d419573:
   git worktree add /tmp/baseline d419573 && cd /tmp/baseline && \\
@@ -61,7 +63,7 @@ def run_case(case: str, seed: int) -> dict:
     elif case in ("cg-c16", "cg-c24"):
         p = vacancy_config(int(case[-2:]), 0.06, seed=seed)
         method, options = "cg", {"force_tol": 1e-13}
-    elif case in ("fire-c24-2t", "fire-c40-2t"):
+    elif case in ("fire-c24", "fire-c40", "fire-c24-2t", "fire-c40-2t"):
         p = vacancy_config(int(case[6:8]), 0.06, seed=seed)
         method, options = "fire", {"force_tol": 1e-13}
     else:

@@ -181,12 +181,15 @@ class LbfgsMethod {
     const double* fp = f_.data();
     double* xp = x_.data();
     double* x0p = x0_.data();
-    if (memory_.size() == 0) vec::each(n, [&](long k) { dp[k] = initial_step_ * fp[k]; });
+    if (memory_.size() == 0) {
+      const double h = initial_step_;
+      vec::each(n, [dp, fp, h](long k) { dp[k] = h * fp[k]; });
+    }
     const double dmax = vec::max_row_norm(dp, n);
     if (!(dmax > 0.0)) return StepOutcome{true, true, "stalled"};  // zero force everywhere
     if (dmax > lp_.max_move) {
       const double c = lp_.max_move / dmax;
-      vec::each(n, [&](long k) { dp[k] *= c; });
+      vec::each(n, [dp, c](long k) { dp[k] *= c; });
     }
     vec::copy_and_step(xp, x0p, dp, 1.0, n);  // x0 <- x, x <- x0 + d in one pass
     const double e_old = s.ev.energy;
@@ -199,7 +202,7 @@ class LbfgsMethod {
     bool accepted = false;
     double a = 1.0;
     for (long b = 0; b <= lp_.max_backtracks; ++b) {
-      if (b > 0) vec::each(n, [&](long k) { xp[k] = x0p[k] + a * dp[k]; });
+      if (b > 0) vec::each(n, [xp, x0p, dp, a](long k) { xp[k] = x0p[k] + a * dp[k]; });
       trial = ff_.compute(x_, f_new_);
       if (std::isfinite(trial.energy) && trial.energy <= e_old + slack) {
         accepted = true;

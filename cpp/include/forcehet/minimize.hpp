@@ -291,6 +291,39 @@ inline FireSums fire_sums(const double* f, const double* v, int n) {
   return s;
 }
 
+/// One block [k, stop) of components of FIRE's semi-implicit Euler step (m = 1) with its
+/// mixing, v <- keep (v + dt F) + towards_f F, then x <- x + dt v, returning the block's |v|^2.
+/// Two components at a time, |v|^2 in two partial sums (a single running sum is a chain of
+/// dependent additions). A kernel of its own, with restrict-qualified arrays and the scalars
+/// by value, as vector_passes.hpp's: written in the step's closure, the loop reloaded every
+/// captured pointer and scalar for each pair of components, the lane stores being allowed to
+/// alias anything (docs/performance.md, "Threads inside one call").
+inline double fire_update_block(double* __restrict x, double* __restrict v,
+                                const double* __restrict f, double keep, double towards_f,
+                                double dt, long k, long stop) {
+  const long k0 = k;
+  double v2_lo = 0.0, v2_hi = 0.0;
+#if FORCEHET_LANES2
+  Lanes2 v2_lanes = lanes(0.0, 0.0);
+  for (; k + 1 < stop; k += 2) {
+    const Lanes2 fk = load2(f + k);
+    const Lanes2 vk = keep * (load2(v + k) + dt * fk) + towards_f * fk;
+    store2(v + k, vk);
+    store2(x + k, load2(x + k) + dt * vk);
+    v2_lanes += vk * vk;
+  }
+  v2_lo = v2_lanes[0];
+  v2_hi = v2_lanes[1];
+#endif
+  for (; k < stop; ++k) {
+    const double vk = keep * (v[k] + dt * f[k]) + towards_f * f[k];
+    v[k] = vk;
+    x[k] += dt * vk;
+    (((k - k0) & 1) ? v2_hi : v2_lo) += vk * vk;
+  }
+  return v2_lo + v2_hi;
+}
+
 }  // namespace detail
 
 /// The state one minimiser step hands to the next, shared by the driver and the method.
@@ -438,7 +471,7 @@ class FireMethod {
         alpha_ = fp_.alpha_start;
       }
       const double back = 0.5 * dt_;  // back half a step to where the power changed sign
-      vec::each(n_, [&](long k) {
+      vec::each(n_, [xp, vp, back](long k) {
         xp[k] -= back * vp[k];
         vp[k] = 0.0;
       });
@@ -446,36 +479,14 @@ class FireMethod {
       // per restart; the stale forces cost 12% more steps on the core benchmark's packing).
       ff_.compute_forces(x_, f_);
     }
-    // Semi-implicit Euler, m = 1, with the FIRE mixing; two components at a time, with |v|^2
-    // in two partial sums (a single running sum is a chain of dependent additions), per block
-    // of particles, the blocks' sums added in block order (threads.hpp). dt is a local: stores
-    // through xp and vp could otherwise alias the member.
+    // Semi-implicit Euler, m = 1, with the FIRE mixing, per block of particles, the blocks'
+    // sums of |v|^2 added in block order (threads.hpp). dt is a local: stores through xp and
+    // vp could otherwise alias the member.
     const double dt = dt_;
     v2_ = reduce_blocks(
         n_, 0.0,
-        [&, keep, towards_f, dt](long begin, long end) {
-          double v2_lo = 0.0, v2_hi = 0.0;
-          long k = 3 * begin;
-          const long stop = 3 * end;
-#if FORCEHET_LANES2
-          Lanes2 v2_lanes = lanes(0.0, 0.0);
-          for (; k + 1 < stop; k += 2) {
-            const Lanes2 fk = load2(fv + k);
-            const Lanes2 vk = keep * (load2(vp + k) + dt * fk) + towards_f * fk;
-            store2(vp + k, vk);
-            store2(xp + k, load2(xp + k) + dt * vk);
-            v2_lanes += vk * vk;
-          }
-          v2_lo = v2_lanes[0];
-          v2_hi = v2_lanes[1];
-#endif
-          for (; k < stop; ++k) {
-            const double vk = keep * (vp[k] + dt * fv[k]) + towards_f * fv[k];
-            vp[k] = vk;
-            xp[k] += dt * vk;
-            (((k - 3 * begin) & 1) ? v2_hi : v2_lo) += vk * vk;
-          }
-          return v2_lo + v2_hi;
+        [xp, vp, fv, keep, towards_f, dt](long begin, long end) {
+          return detail::fire_update_block(xp, vp, fv, keep, towards_f, dt, 3 * begin, 3 * end);
         },
         [](double a, double b) { return a + b; });
     // Most steps need the forces only (detail::totals_step); NaN forces are caught on every
@@ -487,16 +498,10 @@ class FireMethod {
     return StepOutcome{totals, false, nullptr};
   }
 
-  Eigen::Map<Positions>& positions() {
-    return x_;
-  }
+  Eigen::Map<Positions>& positions() { return x_; }
   /// FIRE confirms the relative test by evaluating into its own forces (the same forces).
-  Eigen::Map<Positions>& scratch_forces() {
-    return f_;
-  }
-  void write_back(PositionsRef x) {
-    x = x_;
-  }
+  Eigen::Map<Positions>& scratch_forces() { return f_; }
+  void write_back(PositionsRef x) { x = x_; }
 
  private:
   FF& ff_;
@@ -553,7 +558,7 @@ class CgMethod {
       g0 = vec::dot(fp, dp, n_);
     }
     if (g0 <= 0.0) {  // not a descent direction: restart along the force
-      vec::each(n_, [&](long k) { dp[k] = fp[k]; });
+      vec::each(n_, [dp, fp](long k) { dp[k] = fp[k]; });
       g0 = vec::dot(fp, fp, n_);
     }
     const double dmax = vec::max_row_norm(dp, n_);
@@ -576,7 +581,7 @@ class CgMethod {
       if (totals) detail::check_finite(s.ev, s.e_limit, s.step);
     };
     auto move_to = [&](double alpha) {
-      vec::each(n_, [&](long k) { xp[k] = x0p[k] + alpha * dp[k]; });
+      vec::each(n_, [xp, x0p, dp, alpha](long k) { xp[k] = x0p[k] + alpha * dp[k]; });
     };
     for (long it = 0; it < cp_.line_max; ++it) {
       if (it == 0) {

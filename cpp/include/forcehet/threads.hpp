@@ -63,22 +63,33 @@ inline int threads_for(long n) {
 /// (each thread claims the blocks of its share first, the same from one call to the next,
 /// then helps with those left: a core slowed by other work takes fewer). body must not
 /// throw.
+///
+/// Each block runs a copy of body, a local of its own: the caller's closure is reached
+/// through a pointer, every store of the loop might alias it, and the compiler would reload
+/// each captured pointer and scalar for each element. A body that captures the pointers and
+/// scalars its loop reads by value (not by reference) thus runs from registers on every
+/// path; bodies are copied once a block, so they capture nothing larger.
 template <class Body>
 void for_blocks(long n, int threads, Body&& body) {
+  using Fn = std::remove_cv_t<std::remove_reference_t<Body>>;
   const long nb = block_count(n);
   if (threads <= 1 || nb <= 1) {
-    for (long b = 0; b < nb; ++b) body(b, b * kBlock, std::min(n, (b + 1) * kBlock));
+    for (long b = 0; b < nb; ++b) {
+      Fn local = body;
+      local(b, b * kBlock, std::min(n, (b + 1) * kBlock));
+    }
     return;
   }
   struct Ctx {
-    Body* body;
+    const Fn* body;
     long n;
   } ctx{&body, n};
   detail::run_blocks(
       nb, threads,
       [](void* c, long b) {
         const Ctx& k = *static_cast<Ctx*>(c);
-        (*k.body)(b, b * kBlock, std::min(k.n, (b + 1) * kBlock));
+        Fn local = *k.body;
+        local(b, b * kBlock, std::min(k.n, (b + 1) * kBlock));
       },
       &ctx);
 }
@@ -104,8 +115,9 @@ template <class T, class Partial, class Add>
 T reduce_blocks(long n, T init, Partial&& partial, Add&& add) {
   const long nb = block_count(n);
   std::vector<T> parts(static_cast<std::size_t>(nb));
+  T* const out = parts.data();
   for_blocks(n, threads_for(n),
-             [&](long b, long begin, long end) { parts[b] = partial(begin, end); });
+             [out, partial](long b, long begin, long end) { out[b] = partial(begin, end); });
   for (const T& p : parts) init = add(init, p);
   return init;
 }
@@ -174,10 +186,11 @@ inline double max_row_norm(const double* a, long n) {
   return p.nan ? NAN : std::sqrt(p.max2);
 }
 
-/// op(k) for every component k of 3 n (elementwise: any split gives the same result).
+/// op(k) for every component k of 3 n (elementwise: any split gives the same result). op is
+/// copied into each block (for_blocks): capture the arrays and scalars by value.
 template <class Op>
 void each(long n, Op&& op) {
-  for_blocks(n, threads_for(n), [&](long, long begin, long end) {
+  for_blocks(n, threads_for(n), [op](long, long begin, long end) {
     for (long k = 3 * begin; k < 3 * end; ++k) op(k);
   });
 }
