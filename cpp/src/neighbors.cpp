@@ -562,13 +562,25 @@ const NeighborList::SpanPlan& NeighborList::prepare_spans(int spans) const {
   for (int s = 0; s < spans; ++s)
     for (const int j : span_listed_[s]) plan.owner[j] = -1;
   plan.deferred_first.assign(static_cast<std::size_t>(spans) + 1, 0);
+  plan.inner_begin.assign(static_cast<std::size_t>(spans), 0);
+  plan.inner_end.assign(static_cast<std::size_t>(spans), 0);
   for_tasks(spans, threads, [&](long s) {
     long count = 0;
+    long run_begin = plan.begin[s], best_begin = 0, best_end = 0;  // runs of rows it owns
     for (long i = plan.begin[s]; i < plan.begin[s + 1]; ++i) {
-      count += plan.owner[i] != s;  // the row's own sum
-      for (int k = first_[i]; k < first_[i + 1]; ++k) count += plan.owner[partner_[k]] != s;
+      long row_count = plan.owner[i] != s;  // the row's own sum
+      for (int k = first_[i]; k < first_[i + 1]; ++k) row_count += plan.owner[partner_[k]] != s;
+      count += row_count;
+      if (row_count > 0) {
+        run_begin = i + 1;
+      } else if (i + 1 - run_begin > best_end - best_begin) {
+        best_begin = run_begin;
+        best_end = i + 1;
+      }
     }
     plan.deferred_first[s + 1] = count;
+    plan.inner_begin[s] = best_begin;
+    plan.inner_end[s] = best_end;
   });
   for (int s = 0; s < spans; ++s) plan.deferred_first[s + 1] += plan.deferred_first[s];
   plan.entries = static_cast<long>(partner_.size());

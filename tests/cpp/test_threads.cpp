@@ -180,6 +180,26 @@ TEST_CASE("the threaded force loop by spans gives the one-pass loop's forces", "
   for (int j = 0; j < 8000; ++j) CHECK(plan.owner[j] >= -1);
   for (int q = 0; q < 3; ++q) CHECK(plan.deferred_first[q] <= plan.deferred_first[q + 1]);
   CHECK(plan.deferred_first.back() > 0);
+  // Each span's inner rows, which run without the ownership test, are its longest run of
+  // rows that own their particle and every partner.
+  auto clean = [&](long i, int q) {
+    if (plan.owner[i] != q) return false;
+    for (int k = list.first()[i]; k < list.first()[i + 1]; ++k)
+      if (plan.owner[list.partner()[k]] != q) return false;
+    return true;
+  };
+  for (int q = 0; q < 3; ++q) {
+    long longest = 0, run = 0;
+    for (long i = plan.begin[q]; i < plan.begin[q + 1]; ++i) {
+      run = clean(i, q) ? run + 1 : 0;
+      longest = std::max(longest, run);
+    }
+    CHECK(plan.inner_begin[q] >= plan.begin[q]);
+    CHECK(plan.inner_end[q] <= plan.begin[q + 1]);
+    CHECK(plan.inner_end[q] - plan.inner_begin[q] == longest);
+    CHECK(longest > (plan.begin[q + 1] - plan.begin[q]) / 4);  // this scene: a third to a half
+    for (long i = plan.inner_begin[q]; i < plan.inner_end[q]; ++i) CHECK(clean(i, q));
+  }
   Positions f1(8000, 3), fn(8000, 3);
   forcehet::Evaluation e1;
   {
@@ -197,14 +217,19 @@ TEST_CASE("the threaded force loop by spans gives the one-pass loop's forces", "
     CHECK(e1.contacts == en.contacts);
     CHECK(e1.virial == en.virial);
   }
-  // A particle moved too far is caught on the span path too.
-  Positions moved = s.x;
-  moved(7000, 0) += 0.2;
+  // A particle moved too far is caught on the span path too, in a span's inner rows or not.
   for (const int n : {2, 3}) {
-    Threads t(n);
-    const auto ev = forcehet::pair_forces(Harmonic{1.0}, list, moved.data(), s.r.data(), fn.data(),
-                                          8000, list.reference().data(), list.max_move());
-    CHECK(ev.stale);
+    const auto& split = list.prepare_spans(n);
+    const long inner = (split.inner_begin[n - 1] + split.inner_end[n - 1]) / 2;
+    for (const long i : {7999L, inner}) {
+      Positions moved = s.x;
+      moved(i, 0) += 0.2;
+      Threads t(n);
+      const auto ev =
+          forcehet::pair_forces(Harmonic{1.0}, list, moved.data(), s.r.data(), fn.data(), 8000,
+                                list.reference().data(), list.max_move());
+      CHECK(ev.stale);
+    }
   }
   // And whole runs: FIRE, CG, L-BFGS and MD on the renumbered scene.
   std::vector<Outcome> runs[4];

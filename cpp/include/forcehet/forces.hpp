@@ -215,6 +215,21 @@ struct PairRows {
         ++next;
       }
     };
+#if FORCEHET_LANES2
+    // The same with (fx, fy) as one lane pair, loaded, added and stored as the scatter row
+    // does: taking the lanes apart into scalars cost the span path instructions per partner.
+    auto span_add2 = [&](int j, Lanes2 fxy, double fz) {
+      if (owner[j] == span_id) {
+        store2(f + 3 * j, load2(f + 3 * j) + fxy);
+        f[3 * j + 2] += fz;
+      } else {
+        store2(next->f, fxy);
+        next->f[2] = fz;
+        next->j = j;
+        ++next;
+      }
+    };
+#endif
     // One pair (i, j) with branch vector (dx, dy, dz), entry k; inlined into the loops below.
     auto pair = [&](int k, int j, double dx, double dy, double dz) {
       const double r2 = dx * dx + dy * dy + dz * dz;
@@ -296,8 +311,8 @@ struct PairRows {
       } else if constexpr (O == RowOut::pair_q) {
         store2(q_out + k, q);
       } else {
-        span_add(j0, f0[0], f0[1], fz[0]);
-        span_add(j1, f1[0], f1[1], fz[1]);
+        span_add2(j0, f0, fz[0]);
+        span_add2(j1, f1, fz[1]);
       }
       if constexpr (S == Sums::all) {
         for (int l = 0; l < 2; ++l) {
@@ -393,13 +408,15 @@ struct PairRows {
 /// Threads (threads.hpp): on one thread each pair's force is added to both particles at once.
 /// On more, the rows are split into one span of blocks per thread (NeighborList::SpanPlan):
 /// each span adds the forces on the particles it owns at once and defers the others, which
-/// are added span by span when all are done. Where more than kMaxDeferredShare of the forces
-/// would be deferred (particle indices that do not follow the particles' places), the rows
-/// instead run in parallel storing each pair's F / r, and a second parallel pass adds to each
-/// particle the forces from the rows that list it. Either way every particle's forces are
-/// added in the single-threaded loop's order: the forces are the same bits on any number of
-/// threads. The energy and the other sums are summed per block of kBlock rows, and the
-/// blocks' sums in block order, on one thread as on many.
+/// are added span by span when all are done; the longest run of a span's rows that owns its
+/// particles and all their partners (most of the span where indices follow the places) runs as
+/// the single-threaded loop's rows, with no ownership test per partner. Where more than
+/// kMaxDeferredShare of the forces would be deferred (particle indices that do not follow the
+/// particles' places), the rows instead run in parallel storing each pair's F / r, and a second
+/// parallel pass adds to each particle the forces from the rows that list it. Either way every
+/// particle's forces are added in the single-threaded loop's order: the forces are the same bits on
+/// any number of threads. The energy and the other sums are summed per block of kBlock rows, and
+/// the blocks' sums in block order, on one thread as on many.
 ///
 /// With `reference` non-null, the loop also checks that no particle moved more than
 /// `max_move` from `reference` (N x 3), the positions the list was built from; if one did,
@@ -433,14 +450,20 @@ Evaluation pair_forces(const Pot& pot, const NeighborList& list, const double* x
       std::fill(f + 3 * plan.begin[s], f + 3 * plan.begin[s + 1], 0.0);
       detail::SpanOut out{plan.owner.data(), static_cast<int>(s),
                           deferred + plan.deferred_first[s]};
+      const long inner_begin = plan.inner_begin[s], inner_end = plan.inner_end[s];
       for (long b = plan.begin[s] / kBlock; b * kBlock < plan.begin[s + 1]; ++b) {
         detail::PairSums acc;  // a local: the blocks' sums share cache lines
         const long end = std::min<long>(plan.begin[s + 1], (b + 1) * kBlock);
-        for (long i = b * kBlock; i < end; ++i)
-          if (!rows.template row<detail::RowOut::span>(static_cast<int>(i), nullptr, acc, &out)) {
+        for (long i = b * kBlock; i < end; ++i) {
+          const bool inner = i >= inner_begin && i < inner_end;
+          if (!(inner
+                    ? rows.template row<detail::RowOut::scatter>(static_cast<int>(i), nullptr, acc)
+                    : rows.template row<detail::RowOut::span>(static_cast<int>(i), nullptr, acc,
+                                                              &out))) {
             stale.store(true, std::memory_order_relaxed);
             return;
           }
+        }
         sums[b] = acc;
       }
     };

@@ -86,7 +86,11 @@ class NeighborList {
     std::vector<long> begin;           ///< span s holds rows [begin[s], begin[s + 1])
     std::vector<int> owner;            ///< the span that adds to particle j at once, or -1
     std::vector<long> deferred_first;  ///< span s's deferred forces start here
-    long entries = 0;                  ///< entries of the list (for the share deferred)
+    /// Rows [inner_begin[s], inner_end[s]) of span s (the longest such run; empty if none)
+    /// add to their own particle and to every partner at once: the span owns them all, so
+    /// these rows can run as the single-threaded loop's rows, without the ownership test.
+    std::vector<long> inner_begin, inner_end;
+    long entries = 0;  ///< entries of the list (for the share deferred)
   };
   /// The plan for `spans` spans of blocks of kBlock rows (threads.hpp), made once per build
   /// and span count; spans >= 1.
