@@ -10,7 +10,12 @@ pool's helpers are the difference), and the load average. Results must be bitwis
 on every count; the script checks it.
 
 Run: python benchmarks/benchmark_threads.py [--quick | --cells 24,40] [--threads 1,2]
-[--repeats 3].
+[--repeats 3] [--pairs 0].
+
+--pairs P adds short runs alternated P times: the force loop (a tenth of the evaluations
+above) and FIRE for --chunk-steps steps from the state after --warm-steps, each pair of
+runs seconds apart, so that a host whose speed drifts over minutes (or per core) slows both
+runs of a pair alike; the median and quartiles of the pairs' speed-ups are reported.
 Also records one neighbour-list build's time (best of 5) per thread count and FIRE's list
 builds. Writes benchmarks/out/threads.json. Needs the benchmark timers: build _core with
 -DFORCEHET_BENCHMARK_TIMERS=ON (_configs.py).
@@ -77,6 +82,39 @@ def minimisation(p, method: str) -> dict:
     return t
 
 
+def short_pairs(p, counts: list[int], pairs: int, evals: int, warm: int, steps: int) -> dict:
+    """Speed-ups of counts[1:] over counts[0] from `pairs` alternations of short runs."""
+    start = fh.minimize(p, "fire", force_tol=1e-13, max_steps=warm).packing
+    loop = {t: [] for t in counts}
+    fire = {t: [] for t in counts}
+    bits = set()
+    for _ in range(pairs):
+        for t in counts:
+            fh.set_num_threads(t)
+            o = _core.time_force_loop(
+                p.positions, p.radii, p.box, p.periodic, fh.DEFAULT_SKIN, evals, False
+            )
+            loop[t].append(o["seconds_per_evaluation"])
+            r, tm = timed(lambda: fh.minimize(start, "fire", force_tol=1e-13, max_steps=steps))
+            fire[t].append(tm["wall"] / max(1, r.evaluations))
+            bits.add(hashlib.sha256(r.packing.positions.tobytes()).hexdigest())
+    fh.set_num_threads(None)
+    out = {"pairs": pairs, "warm_steps": warm, "chunk_steps": steps, "same_bits": len(bits) == 1}
+    base = counts[0]
+    for name, runs in (("force_loop", loop), ("fire", fire)):
+        out[name] = {}
+        for t in counts[1:]:
+            ratio = np.array(runs[base]) / np.array(runs[t])
+            q1, med, q3 = np.percentile(ratio, [25, 50, 75])
+            out[name][t] = {
+                "seconds_per_evaluation": {c: runs[c] for c in (base, t)},
+                "speedups": ratio.tolist(),
+                "median": float(med),
+                "quartiles": [float(q1), float(q3)],
+            }
+    return out
+
+
 def best(runs: list[dict]) -> dict:
     return min(runs, key=lambda r: r["wall"])
 
@@ -88,6 +126,9 @@ def main():
     ap.add_argument("--threads", default="1,2")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--method", default="fire")
+    ap.add_argument("--pairs", type=int, default=0, help="alternations of short runs (0: none)")
+    ap.add_argument("--warm-steps", type=int, default=500)
+    ap.add_argument("--chunk-steps", type=int, default=200)
     ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "threads.json"))
     args = ap.parse_args()
     require_timers()
@@ -120,6 +161,11 @@ def main():
             "force_loop": {t: best(loop[t]) for t in counts},
             "minimize": {t: best(mini[t]) for t in counts},
         }
+        if args.pairs > 0:
+            row["short_pairs"] = short_pairs(
+                p, counts, args.pairs, max(5, evals // 10), args.warm_steps, args.chunk_steps
+            )
+            load.append(os.getloadavg())
         base = counts[0]
         for part, runs in (("force_loop", loop), ("minimize", mini)):
             b = row[part][base]
@@ -157,6 +203,18 @@ def main():
                     f"{r['paired_median']:.2f} | {r['thread_cpu']:.4g} | {r['helper_cpu']:.4g} "
                     f"| {r['cpu_ratio']:.2f} | {build:.3g} |"
                 )
+    if args.pairs > 0:
+        print("\n| N | short runs | threads | pairs | median speed-up | quartiles | same bits |")
+        print("| --- | --- | --- | --- | --- | --- | --- |")
+        for row in rows:
+            sp = row["short_pairs"]
+            for name in ("force_loop", "fire"):
+                for t, r in sp[name].items():
+                    q1, q3 = r["quartiles"]
+                    print(
+                        f"| {row['n']:,} | {name} | {t} | {sp['pairs']} | {r['median']:.2f} | "
+                        f"{q1:.2f} to {q3:.2f} | {sp['same_bits']} |"
+                    )
 
 
 if __name__ == "__main__":
