@@ -7,15 +7,17 @@ alone (the protocols' default near jamming)?
         --seeds 0 2 4 --variants lbfgs fire:1e-1 fire:1e-2 fire:1e-3 fire
     PYTHONPATH=python python3 benchmarks/benchmark_descent_switch.py report --n 2000
 
-A variant is `lbfgs` (L-BFGS alone), `fire` (FIRE alone) or `fire:X` (FIRE to X <F>, then
-L-BFGS from FIRE's final positions, with fresh memory). Each run appends one JSON line to
---out (default benchmarks/out/descent_switch.jsonl; appends are whole lines, so several
-processes may share the file, one per core): evaluations of both phases, CPU seconds of the
-process, energy, pressure, backbone z and rattler fraction. The backbone's contact forces
-f / <f> go to benchmarks/out/descent_switch_forces/ for the report's Kolmogorov-Smirnov
-distances between the variants' pooled force distributions (the minima may differ; the
-ensembles should not). One thread each (forcehet.set_num_threads(1)). --order drawn starts
-from the centres numbered as drawn (random_packing's order="drawn") instead of in space order.
+A variant is `lbfgs` (L-BFGS alone), `fire` (FIRE alone), `fire:X` (FIRE to X <F>, then
+L-BFGS from FIRE's final positions, with fresh memory) or `lbfgs@M` (L-BFGS alone with its
+largest move per step, LbfgsParams.max_move, M d0 instead of 0.05). Each run appends one JSON
+line to --out (default benchmarks/out/descent_switch.jsonl; appends are whole lines, so
+several processes may share the file, one per core): evaluations of both phases, CPU seconds
+of the process, energy, pressure, backbone z and rattler fraction. The backbone's contact
+forces f / <f> go to benchmarks/out/descent_switch_forces/ for the report's
+Kolmogorov-Smirnov distances between the variants' pooled force distributions (the minima
+may differ; the ensembles should not), and the report fits evaluations ~ pressure^b over the
+runs. One thread each (forcehet.set_num_threads(1)). --order drawn starts from the centres
+numbered as drawn (random_packing's order="drawn") instead of in space order.
 """
 
 from __future__ import annotations
@@ -46,9 +48,13 @@ def relax(p: fh.Packing, variant: str) -> tuple[fh.MinimizeResult, int, int]:
     if variant == "fire":
         r = fh.minimize(p, "fire", max_steps=MAX_STEPS)
         return r, r.evaluations, r.evaluations
+    if variant.startswith("lbfgs@"):
+        move = float(variant.partition("@")[2])
+        r = fh.minimize(p, "lbfgs", max_steps=MAX_STEPS, lbfgs={"max_move": move})
+        return r, 0, r.evaluations
     name, _, switch = variant.partition(":")
     if name != "fire" or not switch:
-        raise SystemExit(f"variant must be lbfgs, fire or fire:X, got {variant!r}")
+        raise SystemExit(f"variant must be lbfgs, lbfgs@M, fire or fire:X, got {variant!r}")
     first = fh.minimize(p, "fire", ftol=float(switch), max_steps=MAX_STEPS)
     r = fh.minimize(first.packing, "lbfgs", max_steps=MAX_STEPS)
     return r, first.evaluations, first.evaluations + r.evaluations
@@ -121,6 +127,21 @@ def report(n: int, order: str, files: list[Path]) -> None:
             [np.load(forces / f"{variant}_{order}_{n}_{s}.npy") for s in seeds]
         )
     print("\n(mean +- standard error over the seeds)\n")
+    # Near jamming a run's length follows the pressure of the minimum it lands in (the
+    # slowest relaxation time grows as the packing nears unjamming): the power law
+    # evaluations ~ pressure^b over every run at this n, and per variant.
+    groups = {"all variants": [r for runs in by.values() for r in runs.values()]}
+    groups.update({v: list(runs.values()) for v, runs in by.items()})
+    for name, runs in groups.items():
+        lp = np.log([r["pressure"] for r in runs])
+        le = np.log([r["evaluations"] for r in runs])
+        if len(runs) > 2 and np.ptp(lp) > 0:
+            b = np.polyfit(lp, le, 1)[0]
+            print(
+                f"evaluations ~ pressure^b, {name}: b = {b:.2f}, correlation of the logs "
+                f"{np.corrcoef(lp, le)[0, 1]:.2f} ({len(runs)} runs)"
+            )
+    print()
     for variant, f in pooled.items():
         if variant != "lbfgs":
             ks = ks_2samp(pooled["lbfgs"], f)
