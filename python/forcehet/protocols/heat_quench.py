@@ -46,7 +46,8 @@ BATH_DAMPING = 0.1
 #: Damping of the quench from the hot state: amorphous packings relax fastest with weak
 #: damping (forcehet.dynamics.DEFAULT_DAMPING).
 QUENCH_DAMPING = 0.1
-#: Skin of hot runs (d0): at T ~ 0.01-0.05 the default 0.1 rebuilds the list every 2 steps.
+#: Skin of hot runs (d0), whatever the model's: at T ~ 0.01-0.05 the fastest particles set
+#: the rebuilds, and skins of 0.3 to 0.7 cost the least there (docs/tradeoffs.md).
 HOT_SKIN = 0.3
 
 
