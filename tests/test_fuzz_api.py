@@ -256,8 +256,9 @@ def packings(draw, n_max: int = 10, ratio_max: float = 1e4, periodic=None):
         * (1.0 - spread * np.array(draw(st.lists(st.floats(0, 1), min_size=n, max_size=n))))
     )
     assume(np.all(box / (2 * radii.max()) <= ratio_max))
-    # Two centres at one point (or at periodic images of one point) are refused by
-    # evaluate but not yet by the minimisers and MD: see test_core_pending_fix_coincident.
+    # Two centres at one point (or at periodic images of one point) are refused by every
+    # engine (test_coincident_centres_are_refused_by_every_engine); left out here so that the
+    # examples reach the other checks.
     frac = np.array(draw(st.lists(st.floats(-0.5, 1.5), min_size=3 * n, max_size=3 * n)))
     positions = frac.reshape(n, 3) * box
     assume(np.unique(np.round(np.mod(frac.reshape(n, 3), 1.0), 9), axis=0).shape[0] == n)
@@ -603,8 +604,8 @@ def test_power_law_free_fit(x, y):
     keep=st.one_of(st.none(), hnp.arrays(bool, st.integers(0, 14)), wild_arrays(1), WILD),
 )
 def check_radial_distribution(p, r_max, nbins, keep):
-    # r_max relative to half the box: the core's pair grid with box / r_max >= 1e3 fails or
-    # crashes today (test_core_pending_fix_huge_and_tiny_boxes_never_crash_or_hang)
+    # r_max relative to half the box, so that the histogram has pairs to count; boxes far
+    # larger than r_max are test_huge_and_tiny_boxes_never_crash_or_hang's
     if isinstance(r_max, float) and 0.1 <= r_max <= 1.2:
         r_max *= 0.5 * float(np.min(p.box))
     print(
@@ -622,9 +623,9 @@ def check_radial_distribution(p, r_max, nbins, keep):
 
 
 @fuzzes("radial_distribution")
-def test_core_pending_fix_radial_distribution_in_a_child_process():
-    # The core's pair histogram segfaults on some packings today (the last CASE line of a
-    # failure is the input); the examples run in a child so that the suite reports it.
+def test_radial_distribution_in_a_child_process():
+    # The examples run in a child so that a crash of the core's pair histogram is reported
+    # as a failure (its last CASE line is the input) instead of ending the suite.
     # conftest first: it loads the suite's Hypothesis profile (fixed examples, no deadline),
     # which a bare child process would not.
     code = "import conftest, test_fuzz_api as t; t.check_radial_distribution()"
@@ -896,10 +897,9 @@ def test_extreme_boxes_and_radii_in_a_child_process():
 
 
 # The C++ core's neighbour grid for boxes far larger than the particles, and its image count
-# for boxes far smaller: today fh.energy(fh.fcc(1, phi=1e-23)) segfaults, a random packing
-# with box / d = 5e8 raises "cannot create std::vector larger than max_size()", and one with
-# d / box = 2e9 does not return. The fix is under way in cpp/; these tests fail until it
-# lands (the child processes keep the suite alive meanwhile).
+# for boxes far smaller: each call must return a finite result or a clear error, never crash
+# or hang (fh.energy(fh.fcc(1, phi=1e-23)) once segfaulted, box / d = 5e8 ran out of memory
+# and d / box = 2e9 did not return). Child processes keep the suite alive if one regresses.
 HUGE_BOX_CASES = (
     [
         {"box": 0, "radius": 0, "n": 0, "call": "fcc", "phi": phi}
@@ -917,19 +917,19 @@ HUGE_BOX_CASES = (
         )
         for call in ("energy", "contacts", "fire")
     ]
-    # d / box of 2e9 and beyond (today: the call does not return)
+    # d / box of 2e9 and beyond
     + [{"box": L, "radius": r, "n": 5, "call": "energy"} for L, r in ((1e-3, 1e6), (1.0, 1e9))]
     + [{"box": L, "radius": 0.05 * L, "n": 5, "call": "rdf"} for L in (1.0, 1e3, 1e9)]
 )
 
 
-def test_core_pending_fix_huge_and_tiny_boxes_never_crash_or_hang():
+def test_huge_and_tiny_boxes_never_crash_or_hang():
     outcomes = run_child(HUGE_BOX_CASES, timeout=10.0)
     bad = _violations(outcomes)
     assert len(outcomes) == len(HUGE_BOX_CASES) and not bad, bad[:3]
 
 
-def test_core_pending_fix_k_outside_the_range_is_refused_by_the_core():
+def test_core_refuses_k_outside_the_range():
     # Model refuses k outside K_RANGE; the core, called directly, must refuse it too (the
     # range is where energies and forces of a unit overlap stay representable).
     code = textwrap.dedent(
@@ -958,9 +958,9 @@ def test_core_pending_fix_k_outside_the_range_is_refused_by_the_core():
     assert all(ln.endswith("True") for ln in lines if ln), proc.stdout
 
 
-def test_core_pending_fix_coincident_centres_are_refused_by_every_engine():
-    # evaluate refuses two particles at one centre with a ValueError naming positions; the
-    # minimisers raise NumericalError (a RuntimeError) and MD returns max_force = NaN today.
+def test_coincident_centres_are_refused_by_every_engine():
+    # Two particles at one centre: every engine (evaluate, the minimisers, MD) refuses them
+    # with a ValueError naming the positions.
     code = textwrap.dedent(
         """
         import warnings

@@ -122,9 +122,9 @@ def test_langevin_trajectories_are_the_same_at_every_k():
         assert np.allclose(r.trace["energy"], k * ref.trace["energy"], rtol=1e-9, atol=0)
 
 
-def test_core_pending_fix_fire_is_the_same_at_every_k():
-    # FIRE's times are documented in sqrt(m / k) (minimize); the core's FIRE is not yet
-    # scale-free in k. Run in a child process so the outcome is reported, not hidden.
+def test_fire_is_the_same_at_every_k():
+    # FIRE's times are in sqrt(m / k) (minimize), so the same packing relaxes the same way
+    # at every k. Run in a child process so that a crash is reported, not hidden.
     code = textwrap.dedent(
         """
         import warnings

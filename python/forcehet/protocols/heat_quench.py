@@ -44,7 +44,7 @@ QUENCH_METHODS = ("cg", "fire", "lbfgs")
 #: Friction of the Langevin bath while hot (1 / time): weak, so the dynamics stays physical.
 BATH_DAMPING = 0.1
 #: Damping of the quench from the hot state: amorphous packings relax fastest with weak
-#: damping (forcehet.dynamics.DEFAULT_DAMPING).
+#: damping (forcehet.relax.md.DEFAULT_DAMPING).
 QUENCH_DAMPING = 0.1
 #: Skin of hot runs (d0), whatever the model's: at T ~ 0.01-0.05 the fastest particles set
 #: the rebuilds, and skins of 0.3 to 0.7 cost the least there (docs/tradeoffs.md).

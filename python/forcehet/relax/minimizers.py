@@ -60,8 +60,9 @@ def minimize(
     Args:
         p: the packing to relax (not modified).
         method: "fire" (FIRE 2.0), "cg" (Polak-Ribiere conjugate gradient), "lbfgs"
-            (limited-memory BFGS, cpp/include/forcehet/lbfgs.hpp), "newton" (FIRE until
-            max |F| <= switch_ftol <F>, then Newton steps on the exact sparse Hessian,
+            (limited-memory BFGS, cpp/include/forcehet/lbfgs.hpp), "newton" (L-BFGS, or
+            FIRE with newton={"descent": "fire"}, until max |F| <= switch_ftol <F>, then
+            Newton steps on the exact sparse Hessian,
             cpp/include/forcehet/newton.hpp) or "md" (quenched, damped molecular dynamics;
             see forcehet.relax.quench, whose options md_options are). method="md" also takes
             finish (one of FINISHERS) and settle_ftol in [ftol, 1): the MD then stops at
