@@ -51,8 +51,10 @@ def timed(fn):
 
 
 def force_loop(p, repeats: int) -> dict:
-    """Per evaluation: the difference of two timed calls (repeats + 1 and 1 evaluations), so
-    that the list builds the timer does first cancel out."""
+    """Per evaluation: the wall and calling-thread CPU seconds the core times around its loop
+    (after its list builds); the process's CPU seconds (the pool's helpers too) as the
+    difference of two timed calls (repeats + 1 and 1 evaluations), so that the builds cancel
+    out (on a busy host that difference scatters more than the core's own timer)."""
 
     def call(r):
         return _core.time_force_loop(
@@ -61,7 +63,11 @@ def force_loop(p, repeats: int) -> dict:
 
     one, t1 = timed(lambda: call(1))
     many, tn = timed(lambda: call(repeats + 1))
-    per = {k: (tn[k] - t1[k]) / repeats for k in tn}
+    per = {
+        "wall": many["seconds_per_evaluation"],
+        "thread_cpu": many["cpu_ns_per_pair"] * many["pairs"] * 1e-9,
+        "process_cpu": (tn["process_cpu"] - t1["process_cpu"]) / repeats,
+    }
     per["pairs"] = many["pairs"]
     per["energy"] = many["energy"]
     # One neighbour-list build: the best of the 5 each call times before its loop.
