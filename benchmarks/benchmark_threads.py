@@ -6,8 +6,10 @@ The thread counts alternate, each configuration measured --repeats times, best k
 each alternation's speed-up over its neighbouring runs kept too (their median beside the
 best's ratio). On a machine shared with other jobs a wall-clock speed-up is depressed, so
 each run also records the CPU seconds of the calling thread and of the whole process (the
-pool's helpers are the difference), and the load average. Results must be bitwise the same
-on every count; the script checks it.
+pool's helpers are the difference), the load average and the seconds the hypervisor ran
+other work on the machine's cores (steal, /proc/stat); a short pair with little of it is
+"calm", and the calm pairs' median is reported apart. Results must be bitwise the same on
+every count; the script checks it.
 
 Run: python benchmarks/benchmark_threads.py [--quick | --cells 24,40] [--threads 1,2]
 [--repeats 3] [--pairs 0].
@@ -37,16 +39,33 @@ from _configs import require_timers, vacancy_config
 from forcehet import _core
 
 CELLS = [16, 24, 40]
+# A pair of short runs counts as calm when the host took at most this share of a core from
+# the machine during each of its two runs (stolen seconds per second of the run).
+STEAL_CALM = 0.02
+
+
+def stolen_seconds() -> float:
+    """Seconds the hypervisor has run other work on this machine's virtual cores (the steal
+    column of /proc/stat, summed over the cores, in clock ticks of 1 / SC_CLK_TCK s; 0 where
+    the kernel does not report it)."""
+    try:
+        fields = Path("/proc/stat").read_text().split("\n", 1)[0].split()
+    except OSError:
+        return 0.0
+    steal = int(fields[8]) if len(fields) > 8 else 0
+    return steal / os.sysconf("SC_CLK_TCK")
 
 
 def timed(fn):
-    """fn() with its wall, calling-thread CPU and process CPU seconds."""
+    """fn() with its wall, calling-thread CPU, process CPU and stolen seconds."""
+    s0 = stolen_seconds()
     w0, t0, p0 = time.perf_counter(), time.thread_time(), time.process_time()
     out = fn()
     return out, {
         "wall": time.perf_counter() - w0,
         "thread_cpu": time.thread_time() - t0,
         "process_cpu": time.process_time() - p0,
+        "stolen": stolen_seconds() - s0,
     }
 
 
@@ -93,16 +112,21 @@ def short_pairs(p, counts: list[int], pairs: int, evals: int, warm: int, steps: 
     start = fh.minimize(p, "fire", force_tol=1e-13, max_steps=warm).packing
     loop = {t: [] for t in counts}
     fire = {t: [] for t in counts}
+    stolen = {name: {t: [] for t in counts} for name in ("force_loop", "fire")}
     bits = set()
     for _ in range(pairs):
         for t in counts:
             fh.set_num_threads(t)
-            o = _core.time_force_loop(
-                p.positions, p.radii, p.box, p.periodic, fh.DEFAULT_SKIN, evals, False
+            o, tm = timed(
+                lambda: _core.time_force_loop(
+                    p.positions, p.radii, p.box, p.periodic, fh.DEFAULT_SKIN, evals, False
+                )
             )
             loop[t].append(o["seconds_per_evaluation"])
+            stolen["force_loop"][t].append(tm["stolen"] / tm["wall"])
             r, tm = timed(lambda: fh.minimize(start, "fire", force_tol=1e-13, max_steps=steps))
             fire[t].append(tm["wall"] / max(1, r.evaluations))
+            stolen["fire"][t].append(tm["stolen"] / tm["wall"])
             bits.add(hashlib.sha256(r.packing.positions.tobytes()).hexdigest())
     fh.set_num_threads(None)
     out = {"pairs": pairs, "warm_steps": warm, "chunk_steps": steps, "same_bits": len(bits) == 1}
@@ -112,11 +136,18 @@ def short_pairs(p, counts: list[int], pairs: int, evals: int, warm: int, steps: 
         for t in counts[1:]:
             ratio = np.array(runs[base]) / np.array(runs[t])
             q1, med, q3 = np.percentile(ratio, [25, 50, 75])
+            # Cores' time the hypervisor gave to other work, per second of each run (0 to
+            # the number of cores): a slow run with a high share was slowed by the host.
+            share = {c: stolen[name][c] for c in (base, t)}
+            calm = [i for i in range(pairs) if max(share[base][i], share[t][i]) <= STEAL_CALM]
             out[name][t] = {
                 "seconds_per_evaluation": {c: runs[c] for c in (base, t)},
+                "stolen_per_second": share,
                 "speedups": ratio.tolist(),
                 "median": float(med),
                 "quartiles": [float(q1), float(q3)],
+                "calm_pairs": len(calm),
+                "calm_median": float(np.median(ratio[calm])) if calm else None,
             }
     return out
 
@@ -210,16 +241,21 @@ def main():
                     f"| {r['cpu_ratio']:.2f} | {build:.3g} |"
                 )
     if args.pairs > 0:
-        print("\n| N | short runs | threads | pairs | median speed-up | quartiles | same bits |")
-        print("| --- | --- | --- | --- | --- | --- | --- |")
+        print(
+            "\n| N | short runs | threads | pairs | median speed-up | quartiles | same bits "
+            "| calm pairs | their median |"
+        )
+        print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
         for row in rows:
             sp = row["short_pairs"]
             for name in ("force_loop", "fire"):
                 for t, r in sp[name].items():
                     q1, q3 = r["quartiles"]
+                    calm = "-" if r["calm_median"] is None else f"{r['calm_median']:.2f}"
                     print(
                         f"| {row['n']:,} | {name} | {t} | {sp['pairs']} | {r['median']:.2f} | "
-                        f"{q1:.2f} to {q3:.2f} | {sp['same_bits']} |"
+                        f"{q1:.2f} to {q3:.2f} | {sp['same_bits']} | {r['calm_pairs']} "
+                        f"| {calm} |"
                     )
 
 
