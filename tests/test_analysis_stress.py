@@ -72,6 +72,26 @@ def test_stress_map_bad_input():
         analysis.stress_map(fh.fcc(2), grid=(0, 2))
     with pytest.raises(ValueError, match="packings"):
         analysis.stress_map([])
+    with pytest.raises(TypeError, match="packings"):
+        analysis.stress_map([fh.fcc(2), "C2"])
+    # The default reference is the fcc crystal at the first packing's phi: none exists at
+    # phi >= 1 (overlapping spheres) or below the fcc's contact fraction (no contacts).
+    one = fh.Packing(np.zeros((1, 3)), np.ones(1), 1.0, False)
+    with pytest.raises(ValueError, match=r"packings.*p_reference"):
+        analysis.stress_map(one)
+    with pytest.raises(ValueError, match=r"packings.*p_reference"):
+        analysis.stress_map(fh.fcc(2, phi=0.6))
+    assert analysis.stress_map(one, p_reference=1.0)["map"].shape == (16, 16)
+
+
+def test_stress_map_reference_follows_the_unit_of_length():
+    # The same crystal with every length doubled: its pressure halves (k / d0), and so does
+    # the default reference, so the relative map stays zero.
+    crystal = fh.fcc(3)
+    big = fh.Packing(2.0 * crystal.positions, 2.0 * crystal.radii, 2.0 * crystal.box, True)
+    out = analysis.stress_map(big, grid=(3, 3))
+    assert out["p_reference"] == pytest.approx(P_FCC / 2, rel=1e-9)
+    np.testing.assert_allclose(out["map"], 0.0, atol=1e-10)
 
 
 def test_stress_map_heterogeneity_grows_with_disorder():

@@ -82,7 +82,6 @@ EXEMPT = {
     # Ensemble bookkeeping over analysis.observe's dicts, and the stress map over a list of
     # packings: not yet fuzzed.
     "ensemble_mean": "not yet fuzzed: averages dicts made by analysis.observe",
-    "stress_map": "not yet fuzzed: maps over packings (tests/test_analysis_stress.py)",
     "pooled_force_distribution": "not yet fuzzed: pools force_distribution (fuzzed) inputs",
     "depth_normalised_forces": "not yet fuzzed: sediment forces (tests/test_analysis_forces.py)",
     "particle_pressure": "not yet fuzzed (tests/test_analysis_stress.py)",
@@ -256,12 +255,15 @@ def packings(draw, n_max: int = 10, ratio_max: float = 1e4, periodic=None):
         * (1.0 - spread * np.array(draw(st.lists(st.floats(0, 1), min_size=n, max_size=n))))
     )
     assume(np.all(box / (2 * radii.max()) <= ratio_max))
-    # Two centres at one point (or at periodic images of one point) are refused by every
-    # engine (test_coincident_centres_are_refused_by_every_engine); left out here so that the
-    # examples reach the other checks.
     frac = np.array(draw(st.lists(st.floats(-0.5, 1.5), min_size=3 * n, max_size=3 * n)))
     positions = frac.reshape(n, 3) * box
-    assume(np.unique(np.round(np.mod(frac.reshape(n, 3), 1.0), 9), axis=0).shape[0] == n)
+    # Centres at one point are drawn now and then (every function must refuse them or give a
+    # finite answer); otherwise all distinct, also as periodic images, so that most examples
+    # reach the checks beyond the engines' refusal.
+    if n >= 2 and draw(st.integers(0, 9)) == 0:
+        positions[1] = positions[0]
+    else:
+        assume(np.unique(np.round(np.mod(frac.reshape(n, 3), 1.0), 9), axis=0).shape[0] == n)
     if periodic is None:
         periodic = tuple(draw(st.lists(st.booleans(), min_size=3, max_size=3)))
     form = draw(st.sampled_from(["lengths", "scalar", "cell"]))
@@ -687,6 +689,35 @@ def test_contact_and_order_observables(seed, fraction, nbins, threshold, cutoff,
     contract(analysis.contact_angles, p, wrong)
 
 
+@fuzzes("contact_angles", "coordination", "bond_order", "observe", "particle_stress", "stress_map")
+@given(p=packings(n_max=8, ratio_max=50.0), model=models())
+@settings(max_examples=max(10, settings().max_examples // 2))
+def test_observables_of_any_packing_are_finite_or_refused(p, model):
+    # The observables on packings straight from the strategy: not minimised, with overlaps up
+    # to whole diameters, a single particle, boxes of any scale and centres at one point.
+    c = contract(fh.contacts, p, model)
+    if c is None:
+        return
+    for obj in (p, c):
+        contract(analysis.contact_angles, obj)
+        contract(analysis.coordination, obj)
+    contract(analysis.bond_order, p, c)
+    contract(analysis.particle_stress, p, c)
+    contract(analysis.stress_map, p)
+    # documented: the peak fit's figures are NaN (fit_valid 0) without a contact force, and
+    # fcc_bragg where no fcc cell count fits the box
+    fit = ("f_peak", "f_peak_err", "s", "s_err", "fit_window", "f_std")
+    obs = contract(analysis.observe, p, c, nan_ok=("fit_chi2_red", "fcc_bragg", *fit))
+    if obs is not None:
+        if obs["fit_valid"] or obs["forces"].size:
+            check_finite({k: obs[k] for k in fit}, "observe(...) fit")
+        else:
+            assert obs["fit_reason"] == "no contact force"
+    H = contract(fh.hessian, p, model=model)
+    if H is not None:
+        assert H.shape[0] == H.shape[1] <= 3 * p.n and H.shape[0] % 3 == 0
+
+
 # --------------------------------------------------------------------------------------------
 # Lattices and protocols
 
@@ -959,18 +990,32 @@ def test_core_refuses_k_outside_the_range():
 
 
 def test_coincident_centres_are_refused_by_every_engine():
-    # Two particles at one centre: every engine (evaluate, the minimisers, MD) refuses them
-    # with a ValueError naming the positions.
+    # Two particles at one centre: every engine (evaluate, the minimisers, MD) and everything
+    # built on the contact network (the Hessian and its modes, per-particle stresses, stress
+    # maps, bond order) refuses them with a ValueError naming the positions, rather than
+    # dropping the pair, whose overlap is a whole contact distance.
     code = textwrap.dedent(
         """
         import warnings
         import numpy as np
         import forcehet as fh
+        from forcehet import analysis
         warnings.simplefilter("ignore", fh.ConvergenceWarning)
         p = fh.Packing(np.zeros((2, 3)), np.ones(2), 1.0, False)
+        q = fh.fcc(2, phi=0.742)
+        x = q.positions.copy()
+        x[5] = x[3]
+        q = fh.Packing(x, q.radii, q.box, q.periodic)
         calls = {m: (lambda m=m: fh.minimize(p, m, max_steps=5).energy) for m in
                  ("fire", "cg", "lbfgs", "md")}
         calls["run_md"] = lambda: fh.run_md(p, 1).max_force
+        calls["contacts"] = lambda: fh.contacts(q).z_mean
+        calls["hessian"] = lambda: fh.hessian(q).nnz
+        calls["modes"] = lambda: fh.modes(q, 3).frequencies[0]
+        calls["particle_stress"] = lambda: analysis.particle_stress(q).sum()
+        calls["stress_map"] = lambda: analysis.stress_map(q)["map"].sum()
+        calls["bond_order"] = lambda: analysis.bond_order(q)["q6_mean"]
+        calls["observe"] = lambda: len(analysis.observe(q))
         for name, call in calls.items():
             try:
                 print(name, "RESULT", call())
@@ -986,4 +1031,4 @@ def test_coincident_centres_are_refused_by_every_engine():
     )
     assert proc.returncode == 0, proc.stderr[-500:]
     lines = [ln.split() for ln in proc.stdout.splitlines()]
-    assert len(lines) == 5 and all(ln[1:] == ["REFUSED", "True"] for ln in lines), proc.stdout
+    assert len(lines) == 12 and all(ln[1:] == ["REFUSED", "True"] for ln in lines), proc.stdout

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <deque>
+#include <string>
 
 namespace forcehet {
 
@@ -16,7 +17,13 @@ ContactList find_contacts(ConstPositionsRef x, ConstVectorRef radii, const Box& 
       const Vec3 d = (x.row(p.j) - x.row(p.i)).transpose() + p.shift;
       const double r = d.norm();
       const double dij = radii[p.i] + radii[p.j];
-      if (!(r < dij) || r == 0.0) continue;
+      if (!(r < dij)) continue;
+      // Overlapping by a whole contact distance, with no normal: refused as the force
+      // evaluation refuses it, never dropped from the network.
+      if (r == 0.0)
+        throw InvalidArgument("positions: particles " + std::to_string(p.i) + " and " +
+                              std::to_string(p.j) +
+                              " sit at the same centre; their contact normal is undefined");
       c.i.push_back(p.i);
       c.j.push_back(p.j);
       c.force.push_back(pot.force(r, dij));

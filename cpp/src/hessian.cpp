@@ -15,7 +15,7 @@ Hessian build_hessian(ConstPositionsRef x, ConstVectorRef radii, const Box& box,
   require(radii.size() == x.rows(), "radii must have one entry per particle");
   const int n = static_cast<int>(x.rows());
   const ContactList c = find_contacts(x, radii, box, kind, k);
-  require(c.size() > 0, "the packing has no contacts: its Hessian is zero");
+  require(c.size() > 0, "positions, radii: the packing has no contacts; its Hessian is zero");
 
   std::vector<char> rattler(n, 0);
   if (remove_rattlers) rattler = find_rattlers(c.i, c.j, n);
@@ -26,7 +26,9 @@ Hessian build_hessian(ConstPositionsRef x, ConstVectorRef radii, const Box& box,
       row_of[p] = static_cast<int>(h.kept.size());
       h.kept.push_back(p);
     }
-  require(!h.kept.empty(), "every particle is a rattler: the Hessian is empty");
+  require(!h.kept.empty(),
+          "positions, radii: every particle is a rattler, so the Hessian without them is empty "
+          "(remove_rattlers=False keeps them)");
   const Eigen::Index dim = 3 * static_cast<Eigen::Index>(h.kept.size());
 
   // The matrix is written column by column in its compressed form, particles in parallel
@@ -48,7 +50,8 @@ Hessian build_hessian(ConstPositionsRef x, ConstVectorRef radii, const Box& box,
     ++h.contacts;
     used[q] = 1;
   }
-  require(h.contacts > 0, "no contact between two kept particles: the Hessian is zero");
+  require(h.contacts > 0,
+          "positions, radii: no contact between two kept particles, so the Hessian is zero");
   with_potential(kind, k, [&](const auto& pot) {
     for_blocks(nc, threads_for(nc), [&](long, long begin, long end) {
       for (long q = begin; q < end; ++q) {

@@ -29,6 +29,17 @@ def real_array(value, name: str, shape: tuple, *, positive: bool = False) -> np.
     return arr
 
 
+def is_pair(value) -> bool:
+    """True when value is a sequence (or 1-D array) of exactly two entries: a (lo, hi) window
+    or an (n_a, n_b) grid. Strings, scalars, None and ragged nestings are not."""
+    if isinstance(value, (str, bytes)):
+        return False
+    try:
+        return np.ndim(value) == 1 and len(value) == 2
+    except (TypeError, ValueError):
+        return False
+
+
 def as_mask(value, n: int, name: str) -> np.ndarray:
     """Return `value` as a C-contiguous (n,) bool array; ValueError names `name` for any other
     dtype (integers too: an index array is not a mask) or shape."""

@@ -137,3 +137,16 @@ TEST_CASE("bad contact graphs are refused", "[contacts]") {
   const auto lonely = forcehet::find_rattlers({}, {}, 4);
   for (char m : lonely) CHECK(m == 1);
 }
+
+TEST_CASE("centres at one point are refused, at once or as periodic images", "[contacts]") {
+  Crystal c = fcc(2);
+  const auto kind = forcehet::potential_kind("harmonic");
+  c.x.row(5) = c.x.row(3);
+  CHECK_THROWS_AS(forcehet::find_contacts(c.x, c.r, c.box, kind, 1.0), forcehet::InvalidArgument);
+  // One box length apart along a periodic axis: the same point of the periodic system (0.5
+  // and 0.5 + L so that the image's difference is exact).
+  c = fcc(2);
+  c.x.row(3) = Vec3(0.5, 0.5, 0.5).transpose();
+  c.x.row(5) = Vec3(0.5 + c.box.length[0], 0.5, 0.5).transpose();
+  CHECK_THROWS_AS(forcehet::find_contacts(c.x, c.r, c.box, kind, 1.0), forcehet::InvalidArgument);
+}

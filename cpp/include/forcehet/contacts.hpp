@@ -24,7 +24,7 @@ struct ContactList {
 };
 
 /// Every contact of positions x (N x 3) with the given radii in the box, with forces of the
-/// potential `kind`.
+/// potential `kind`. Throws InvalidArgument where two centres coincide (no contact normal).
 ContactList find_contacts(ConstPositionsRef x, ConstVectorRef radii, const Box& box,
                           PotentialKind kind, double k);
 

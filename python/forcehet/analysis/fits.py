@@ -80,7 +80,15 @@ def power_law_free_fit(x, y, y_err=None) -> PowerLawFit:
             f"power_law_free_fit needs at least 3 points with x > 0 and y != 0 (2 with "
             f"errors), got {m}"
         )
-    w = (np.abs(y[ok]) / y_err[ok]) ** 2 if weighted else np.ones(m)
+    if np.ptp(lx) == 0.0:
+        raise ValueError(
+            f"x: a power law needs at least two distinct x among the {m} usable points "
+            f"(x > 0, y != 0), got x = {float(x[ok][0])!r} for all"
+        )
+    with np.errstate(over="ignore"):
+        w = (np.abs(y[ok]) / y_err[ok]) ** 2 if weighted else np.ones(m)
+    if not np.all(np.isfinite(w)):
+        raise ValueError("y_err: relative errors |y_err / y| below 1e-154 overflow the weights")
     design = np.stack([np.ones(m), lx], axis=1)
     normal = design.T @ (w[:, None] * design)
     cov = np.linalg.inv(normal)

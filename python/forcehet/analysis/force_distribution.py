@@ -39,7 +39,9 @@ import warnings
 
 import numpy as np
 
-from forcehet._validate import integer, real_array, real_number
+from forcehet._validate import integer, is_pair, real_array, real_number
+from forcehet.system.model import K_RANGE
+from forcehet.system.packing import LENGTH_RANGE
 
 LIN_WIDTH = 1.0 / 25.5
 LOG_BINS_PER_DECADE = 10
@@ -56,12 +58,21 @@ CHI2_RED_MAX = 5.0
 SLAB_WIDTH = 2.0
 
 
+#: The largest contact force the model's ranges allow: k <= 1e100 and overlaps below a
+#: diameter <= 1e50 d0 (system.model.K_RANGE, system.packing.LENGTH_RANGE). Larger values
+#: would overflow the sums of squares of the fits.
+MAX_FORCE = K_RANGE[1] * LENGTH_RANGE[1]
+
+
 def _positive_forces(forces, name: str = "forces") -> np.ndarray:
     if all(hasattr(forces, attr) for attr in ("force", "backbone", "rattlers")):
         forces = forces.force[forces.backbone]  # a Contacts: its backbone contacts
     f = real_array(forces, name, (-1,))
-    if f.size and np.any(f <= 0):
-        raise ValueError(f"{name} must be > 0 (contact force magnitudes)")
+    if f.size and not np.all((f > 0) & (f <= MAX_FORCE)):
+        raise ValueError(
+            f"{name} must be in (0, {MAX_FORCE:g}] (contact force magnitudes), got "
+            f"{f.min():.6g} to {f.max():.6g}"
+        )
     return f
 
 
@@ -185,7 +196,7 @@ def gaussian_peak_fit(f, window: tuple | None = None) -> dict:
     smooth = np.convolve(counts, np.ones(3) / 3.0, mode="same")
     peak = int(np.argmax(smooth))
     if window is not None:
-        if np.ndim(window) != 1 or len(window) != 2:
+        if not is_pair(window):
             raise ValueError(f"window must be (lo, hi), got {window!r}")
         wlo, whi = (real_number(w, "window", low=0.0) for w in window)
         if not whi > wlo:

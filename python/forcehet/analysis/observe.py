@@ -42,7 +42,8 @@ def observe(
         "pf_log_density" (P(f) per unit f, unit area), "f_peak", "f_peak_err", "s", "s_err",
         "fit_window" (2,), "fit_points", "fit_method", "fit_gaussian", "fit_chi2_red",
         "f_std", "fit_valid", "fit_reason" (the per-configuration peak fit with its goodness
-        and validity, see force_distribution);
+        and validity, see force_distribution; NaN, with fit_valid 0, where the backbone has
+        no contact force);
         order (analysis.order): "collinear_fraction" (theta >= "collinear_threshold"
         degrees), "q6" (N,), "q6_mean", "q6_global", "crystalline_fraction",
         "n_neighbours_mean", "fcc_bragg", "ordered" (1 or 0, analysis.order.ordered);

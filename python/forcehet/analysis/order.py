@@ -25,8 +25,10 @@ Four measures, each with a stated definition:
 The classifier ``ordered(obs)`` calls a configuration ordered when its crystal-like fraction
 is at least ORDERED_FRACTION = 0.5.
 
-Loops over particles and bonds are vectorised over padded (N, K) bond tables, in chunks of
-CHUNK particles, so that N = 256,000 runs in seconds and bounded memory.
+Loops over particles and bonds are vectorised: the bond-order sums in chunks of CHUNK * 8
+bonds, the collinear pairs over the particles with the same number of bonds at a time, in
+blocks of at most BOND_PAIRS_BUDGET pairs, so that N = 256,000 runs in seconds and memory
+stays bounded whatever the contact numbers.
 """
 
 from __future__ import annotations
@@ -51,27 +53,39 @@ SOLID_NEIGHBOURS = 7
 ORDERED_FRACTION = 0.5
 #: The exact q6 of every particle of the perfect fcc crystal (12 neighbours).
 Q6_FCC = 0.5745242597140698
-#: Particles per chunk of the padded bond tables.
+#: The bond-order sums take CHUNK * 8 bonds at a time.
 CHUNK = 16384
+#: Bond pairs (cosines) held at once by collinear_fraction: 32 MB of float64.
+BOND_PAIRS_BUDGET = 2**22
 
 _L = 6
 
 
-def _bond_table(i, j, normal, n: int):
-    """Per-particle padded table of unit bond vectors: (N, K, 3) and mask (N, K)."""
+def _bonds_by_owner(i, j, normal, n: int):
+    """Every bond listed under both ends, grouped by the particle that owns it: the unit
+    vectors (2B, 3), the first row of each particle's bonds (N,) and their counts (N,)."""
     owner = np.concatenate([i, j])
     vec = np.concatenate([normal, -normal])
     order = np.argsort(owner, kind="stable")
-    owner, vec = owner[order], vec[order]
     counts = np.bincount(owner, minlength=n)
-    k = int(counts.max()) if counts.size and owner.size else 0
-    start = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    slot = np.arange(owner.size) - start[owner]
-    table = np.zeros((n, max(k, 1), 3))
-    mask = np.zeros((n, max(k, 1)), dtype=bool)
-    table[owner, slot] = vec
-    mask[owner, slot] = True
-    return table, mask, counts
+    start = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+    return vec[order], start, counts
+
+
+def _collinear_pairs(vec: np.ndarray, first: np.ndarray, k: int, cos_t: float) -> int:
+    """Pairs (a < b) among each of the particles' k bonds, the rows first[p] .. first[p] + k
+    of vec, whose cosine is at most cos_t; in blocks of at most BOND_PAIRS_BUDGET pairs."""
+    hits = 0
+    rows = max(1, BOND_PAIRS_BUDGET // k)
+    per_block = max(1, BOND_PAIRS_BUDGET // (k * k))
+    for s in range(0, first.size, per_block):
+        tb = vec[first[s : s + per_block, None] + np.arange(k)]  # (m, k, 3)
+        for a0 in range(0, k, rows):  # rows of the (k, k) cosines: one block unless k is vast
+            a1 = min(k, a0 + rows)
+            cos = np.einsum("pai,pbi->pab", tb[:, a0:a1], tb)
+            above = np.arange(a0, a1)[:, None] < np.arange(k)[None, :]
+            hits += int(np.count_nonzero((cos <= cos_t) & above))
+    return hits
 
 
 def collinear_fraction(obj, contacts=None, threshold_degrees: float = COLLINEAR_DEGREES) -> dict:
@@ -90,17 +104,16 @@ def collinear_fraction(obj, contacts=None, threshold_degrees: float = COLLINEAR_
     c = as_contacts(obj, contacts)
     b = np.asarray(c.backbone, dtype=bool)
     normal = np.asarray(c.normal, dtype=np.float64).reshape(-1, 3)[b]
-    table, mask, counts = _bond_table(np.asarray(c.i)[b], np.asarray(c.j)[b], normal, c.n)
+    vec, start, counts = _bonds_by_owner(np.asarray(c.i)[b], np.asarray(c.j)[b], normal, c.n)
     # cos(180 deg) = -1 exactly; a tolerance keeps theta = threshold on the collinear side.
     cos_t = np.cos(np.radians(t)) + 1e-12
-    k = table.shape[1]
-    upper = np.triu(np.ones((k, k), dtype=bool), 1)
-    hits = 0
-    for s in range(0, c.n, CHUNK):
-        tb, mk = table[s : s + CHUNK], mask[s : s + CHUNK]
-        cos = np.einsum("pai,pbi->pab", tb, tb)
-        valid = mk[:, :, None] & mk[:, None, :] & upper
-        hits += int(np.count_nonzero(valid & (cos <= cos_t)))
+    # The particles with k bonds at a time, so that no particle's table is padded to another's
+    # length (one big sphere among small ones would make every table its size).
+    hits = sum(
+        _collinear_pairs(vec, start[counts == k], int(k), cos_t)
+        for k in np.unique(counts)
+        if k >= 2
+    )
     pairs = int(np.sum(counts * (counts - 1) // 2))
     return {
         "collinear_fraction": hits / pairs if pairs else 0.0,

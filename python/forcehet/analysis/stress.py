@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from forcehet import _core
-from forcehet._validate import integer, real_number
+from forcehet._validate import integer, is_pair, real_number
 from forcehet.analysis._common import as_contacts
 from forcehet.system.evaluation import fcc_pressure
 
@@ -69,8 +69,10 @@ def stress_map(
         axis: the direction averaged through (0, 1, 2); the map's axes are the other two in
             increasing order.
         grid: (n_a, n_b) columns along those two axes.
-        p_reference: the reference pressure; default fcc_pressure(phi) of the first packing
-            (the crystal at the same phi).
+        p_reference: the reference pressure; default fcc_pressure(phi, diameter=d) of the
+            first packing, d its largest diameter (the crystal of its spheres at the same phi;
+            for phi at or below the fcc's contact value this is zero, and p_reference must
+            be given).
         contacts: optional sequence of their Contacts.
 
     Returns:
@@ -85,15 +87,29 @@ def stress_map(
     packings = list(packings)
     if not packings:
         raise ValueError("packings: need at least one packing")
+    for p in packings:
+        if not isinstance(p, Packing):
+            raise TypeError(f"packings must hold forcehet.Packing objects, got {type(p).__name__}")
     axis = integer(axis, "axis", low=0, high=2)
-    if len(grid) != 2:
+    if not is_pair(grid):
         raise ValueError(f"grid must be two integers, got {grid!r}")
     na, nb = (integer(g, "grid", low=1) for g in grid)
     cs = [None] * len(packings) if contacts is None else list(contacts)
     if len(cs) != len(packings):
         raise ValueError("contacts: need one Contacts per packing")
     if p_reference is None:
-        p_reference = fcc_pressure(packings[0].phi)
+        first = packings[0]
+        if not 0.0 < first.phi < 1.0:
+            raise ValueError(
+                f"packings: the first packing's phi = {first.phi:.6g} lies outside (0, 1), "
+                "where the fcc crystal has no pressure to refer to; give p_reference"
+            )
+        p_reference = fcc_pressure(first.phi, diameter=2.0 * float(first.radii.max()))
+        if p_reference <= 0.0:
+            raise ValueError(
+                f"packings: the fcc crystal at the first packing's phi = {first.phi:.6g} has "
+                "no contacts and no pressure to refer to; give p_reference"
+            )
     p_reference = real_number(p_reference, "p_reference", low=0.0, low_open=True)
     others = [a for a in range(3) if a != axis]
     maps = []

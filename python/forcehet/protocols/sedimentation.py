@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from forcehet import _core
-from forcehet._validate import as_seed, choice, integer, real_number
+from forcehet._validate import as_seed, choice, integer, is_pair, real_number
 from forcehet.analysis.profiles import normal_stress_profile, phi_profile, volume_between
 from forcehet.protocols.crystal import _fraction
 from forcehet.protocols.registry import protocol
@@ -212,7 +212,7 @@ def _common(gravity, damping, ftol, max_steps, window, bin_width, seed, model):
     damping = real_number(damping, "damping", low=0.0, low_open=True)
     ftol = real_number(ftol, "ftol", low=0.0, high=1.0, low_open=True, high_open=True)
     max_steps = integer(max_steps, "max_steps", low=1, high=2**62)
-    if len(window) != 2:
+    if not is_pair(window):
         raise ValueError(f"window must be (bottom, top) margins in d0, got {window!r}")
     window = tuple(real_number(w, "window", low=0.0) for w in window)
     bin_width = real_number(bin_width, "bin_width", low=0.0, low_open=True)

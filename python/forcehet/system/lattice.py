@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from forcehet._validate import choice, integer, real_number
-from forcehet.system.packing import Packing
+from forcehet.system.packing import LENGTH_RANGE, Packing
 from forcehet.system.space_order import space_order
 
 #: Close-packed fcc packing fraction sqrt(2) pi / 6 (touching spheres).
@@ -36,7 +36,7 @@ def fcc(cells=1, phi: float = 0.742, diameter: float = 1.0) -> Packing:
         cells: conventional cubic cells along each axis (int, or three ints), >= 1.
         phi: packing fraction in (0, 1); at phi > PHI_FCC every sphere overlaps its 12
             neighbours by d (1 - (PHI_FCC / phi)^(1/3)).
-        diameter: sphere diameter d > 0 (units of d0).
+        diameter: sphere diameter d in [1e-50, 1e50] (units of d0; LENGTH_RANGE).
 
     Returns:
         Packing with positions offset by a quarter cell, so none sits on a box face.
@@ -48,14 +48,20 @@ def fcc(cells=1, phi: float = 0.742, diameter: float = 1.0) -> Packing:
             f"{MAX_PARTICLES} (MAX_PARTICLES)"
         )
     phi = real_number(phi, "phi", low=0.0, high=1.0, low_open=True, high_open=True)
-    d = real_number(diameter, "diameter", low=0.0, low_open=True)
+    d = real_number(diameter, "diameter", low=LENGTH_RANGE[0], high=LENGTH_RANGE[1])
     a_nn = d * (PHI_FCC / phi) ** (1.0 / 3.0)  # nearest-neighbour distance
     side = a_nn * np.sqrt(2.0)  # conventional cubic cell
     grid = np.stack(np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij"), -1)
     sites = (grid.reshape(-1, 1, 3) + _FCC_BASIS[None, :, :]).reshape(-1, 3)
     positions = (sites + 0.25) * side
     radii = np.full(len(positions), 0.5 * d)
-    return Packing(positions, radii, np.array([nx, ny, nz], float) * side)
+    try:
+        return Packing(positions, radii, np.array([nx, ny, nz], float) * side)
+    except ValueError as exc:
+        raise ValueError(
+            f"diameter = {d!r} with phi = {phi!r} and cells = {(nx, ny, nz)} gives lengths "
+            f"outside those a Packing holds: {exc}"
+        ) from exc
 
 
 def random_packing(n: int, phi: float, seed: int, radii=None, order: str = "space") -> Packing:

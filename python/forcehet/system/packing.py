@@ -120,7 +120,10 @@ class Packing:
         """The same packing rescaled affinely (box and positions) to packing fraction phi."""
         phi = real_number(phi, "phi", low=0.0, high=1.0, low_open=True, high_open=True)
         s = (self.phi / phi) ** (1.0 / 3.0)
-        return Packing(self.positions * s, self.radii, self.box * s, self.periodic)
+        try:
+            return Packing(self.positions * s, self.radii, self.box * s, self.periodic)
+        except ValueError as exc:
+            raise ValueError(f"phi = {phi!r} cannot be reached from {self.phi:.6g}: {exc}") from exc
 
     def with_positions(self, positions) -> Packing:
         """The same radii and box with new positions (N, 3)."""

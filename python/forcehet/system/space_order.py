@@ -14,6 +14,9 @@ from __future__ import annotations
 
 import numpy as np
 
+#: Cells per side of the ordering grid at most: MAX_CELLS^3 = 2^60 keys fit an int64.
+MAX_CELLS = 2**20
+
 
 def space_order(positions: np.ndarray, radii: np.ndarray, box: np.ndarray) -> np.ndarray:
     """The centres renumbered in cell order within each set of particles of equal radius.
@@ -45,7 +48,9 @@ def space_order(positions: np.ndarray, radii: np.ndarray, box: np.ndarray) -> np
         raise ValueError(f"box must be three finite sides > 0, got {box!r}")
     if positions.shape[0] == 0:
         return positions.copy()
-    cells = np.maximum(np.floor(box / (2.0 * radii.max())), 1).astype(np.int64)
+    # Cells of about one diameter, at most MAX_CELLS per side so that the cell key fits an
+    # int64 in a box far larger than its spheres (the order is then by coarser cells).
+    cells = np.clip(np.floor(box / (2.0 * radii.max())), 1, MAX_CELLS).astype(np.int64)
     c = np.clip(np.floor(positions / box * cells).astype(np.int64), 0, cells - 1)
     key = (c[:, 2] * cells[1] + c[:, 1]) * cells[0] + c[:, 0]
     radius_class = np.unique(radii, return_inverse=True)[1]
