@@ -1,6 +1,7 @@
 """A long core call with no progress callback stops on a signal: the bindings poll for
-pending signals on a wall-clock interval, so KeyboardInterrupt (SIGINT) or the exception a
-Python-level SIGTERM handler raises ends the call within a fraction of a second."""
+pending signals on a wall-clock interval (the minimisers and MD) or every few million pairs
+(the contact-angle histogram), so KeyboardInterrupt (SIGINT) or the exception a Python-level
+SIGTERM handler raises ends the call within a fraction of a second."""
 
 from __future__ import annotations
 
@@ -34,10 +35,21 @@ radii = np.full(n, 0.5)
 box = np.full(3, (n * np.pi / 6 / 0.7) ** (1 / 3))
 p = fh.Packing(rng.uniform(0, box[0], (n, 3)), radii, box, (True, True, True))
 method = sys.argv[1]
+# Four spheres wider than their box touch 61,255 periodic images between them: the contact
+# angle histogram has 1.9e9 pairs of contacts to bin, tens of seconds of work.
+wide = fh.Packing(
+    np.array([[0.335, 0, 0], [0.1, 0.2, 0.3], [0.4, 0.1, 0.2], [0.7, 0.5, 0.1]]),
+    np.full(4, 4.1686),
+    np.array([1.0171, 0.62367, 0.49999]),
+    True,
+)
+wide_contacts = fh.contacts(wide) if method == "angles" else None
 print("ready", flush=True)
 try:
     if method == "md":
         fh.run_md(p, 10**9, progress_every=10**9)
+    elif method == "angles":
+        fh.analysis.contact_angles(wide_contacts)
     else:
         # force_tol far below round-off: the run would go on for 1e9 steps
         fh.minimize(p, method, force_tol=1e-290, max_steps=10**9, progress_every=10**9)
@@ -79,7 +91,7 @@ def interrupt(method: str, sig: int) -> tuple[str, float]:
         proc.stderr.close()
 
 
-@pytest.mark.parametrize("method", ["fire", "cg", "lbfgs", "md"])
+@pytest.mark.parametrize("method", ["fire", "cg", "lbfgs", "md", "angles"])
 def test_sigint_stops_a_run_without_callback(method):
     out, seconds = interrupt(method, signal.SIGINT)
     assert out.startswith("KeyboardInterrupt rc=3"), out

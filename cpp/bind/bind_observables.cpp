@@ -4,6 +4,7 @@
 
 #include "arrays.hpp"
 #include "forcehet/observables.hpp"
+#include "progress.hpp"
 
 namespace forcehet::bind {
 
@@ -27,10 +28,11 @@ py::array_t<long long> angles(const IntArray& i, const IntArray& j, const Double
   const std::vector<int> ci = indices(i, "i"), cj = indices(j, "j");
   const auto nrm = positions_view(normal, "normal");
   const std::vector<char> k = mask(keep, keep.size(), "keep");
+  const RunHooks hooks = run_hooks(py::none());  // Ctrl-C ends a long histogram
   std::vector<long long> h;
   {
     py::gil_scoped_release release;
-    h = contact_angle_histogram(ci, cj, nrm, k, nbins);
+    h = contact_angle_histogram(ci, cj, nrm, k, nbins, hooks.poll);
   }
   return to_array1(h);
 }

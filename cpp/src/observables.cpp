@@ -23,7 +23,8 @@ constexpr double kDegree = 180.0 / 3.14159265358979323846;
 
 std::vector<long long> contact_angle_histogram(const std::vector<int>& ci,
                                                const std::vector<int>& cj, ConstPositionsRef normal,
-                                               const std::vector<char>& keep, int nbins) {
+                                               const std::vector<char>& keep, int nbins,
+                                               const std::function<bool()>& poll) {
   require(nbins >= 1, "nbins must be >= 1");
   const int n = static_cast<int>(keep.size());
   check_contacts(ci, cj, normal.rows(), n);
@@ -46,14 +47,21 @@ std::vector<long long> contact_angle_histogram(const std::vector<int>& ci,
   }
   std::vector<long long> hist(nbins, 0);
   const double per_degree = nbins / 180.0;
+  long long since_poll = 0;
   for (int p = 0; p < n; ++p) {
-    for (int a = start[p]; a < start[p + 1]; ++a)
+    for (int a = start[p]; a < start[p + 1]; ++a) {
+      since_poll += start[p + 1] - a - 1;  // the pairs of this row, counted before its loop
+      if (poll && since_poll >= kAnglePollPairs) {
+        poll();
+        since_poll = 0;
+      }
       for (int b = a + 1; b < start[p + 1]; ++b) {
         // Clamp: rounding can put |u . v| a hair above 1 for collinear contacts.
         const double c = std::clamp(dir[a].dot(dir[b]), -1.0, 1.0);
         const int bin = std::min(nbins - 1, static_cast<int>(std::acos(c) * kDegree * per_degree));
         ++hist[bin];
       }
+    }
   }
   return hist;
 }

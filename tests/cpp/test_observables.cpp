@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <random>
+#include <stdexcept>
 
 #include "forcehet/observables.hpp"
 
@@ -35,6 +36,31 @@ TEST_CASE("contact angle histogram rejects bad input", "[observables]") {
   CHECK_THROWS_AS(contact_angle_histogram(ci, cj, n, keep, 10), InvalidArgument);
   cj[0] = 1;
   CHECK_THROWS_AS(contact_angle_histogram(ci, cj, n, keep, 0), InvalidArgument);
+}
+
+TEST_CASE("contact angle histogram polls on vast contact numbers", "[observables]") {
+  // 3,000 contacts of particle 0 with particle 1's images: 4.5e6 pairs at particle 0 and as
+  // many at particle 1, past kAnglePollPairs, so the poll runs and may end the call.
+  const int c = 3000;
+  std::vector<int> ci(c, 0), cj(c, 1);
+  Positions n(c, 3);
+  std::mt19937 rng(1);
+  std::normal_distribution<double> g;
+  for (int q = 0; q < c; ++q) {
+    const Vec3 u(g(rng), g(rng), g(rng));
+    n.row(q) = u.normalized().transpose();
+  }
+  const std::vector<char> keep(2, 1);
+  int polls = 0;
+  const auto h = contact_angle_histogram(ci, cj, n, keep, 18, [&] { return ++polls > 0; });
+  long long total = 0;
+  for (long long v : h) total += v;
+  CHECK(total == 2LL * c * (c - 1) / 2);
+  CHECK(polls >= 2);
+  CHECK(h == contact_angle_histogram(ci, cj, n, keep, 18));  // the poll changes no count
+  CHECK_THROWS_AS(contact_angle_histogram(ci, cj, n, keep, 18,
+                                          []() -> bool { throw std::runtime_error("stop"); }),
+                  std::runtime_error);
 }
 
 TEST_CASE("pair distance histogram: cell list equals the direct loop", "[observables]") {

@@ -3,6 +3,7 @@
 // call over the whole configuration (physics.md, "Observables").
 #pragma once
 
+#include <functional>
 #include <vector>
 
 #include "forcehet/box.hpp"
@@ -18,9 +19,17 @@ namespace forcehet {
 /// pair is acos(u . v), u and v the unit vectors from i towards j and k; bins of width
 /// 180 / nbins on [0, 180], an angle of exactly 180 going into the last bin.
 /// Returns nbins counts; their sum is sum_i z_i (z_i - 1) / 2 over kept particles.
+/// The work grows as z_i^2, so for particles with vast contact numbers (spheres larger than
+/// their box touch thousands of images) it can take minutes: `poll`, if given, is called
+/// between particles about every kAnglePollPairs pairs, and may throw to end the call (the
+/// bindings check for signals there).
 std::vector<long long> contact_angle_histogram(const std::vector<int>& ci,
                                                const std::vector<int>& cj, ConstPositionsRef normal,
-                                               const std::vector<char>& keep, int nbins);
+                                               const std::vector<char>& keep, int nbins,
+                                               const std::function<bool()>& poll = {});
+
+/// Pairs of contact_angle_histogram between two calls of its poll: about 50 ms of work.
+inline constexpr long long kAnglePollPairs = 1LL << 22;
 
 /// Histogram of centre distances r < r_max over unordered pairs (i < j) of particles with
 /// keep != 0, minimum image in a fully periodic box; bins of width r_max / nbins on
