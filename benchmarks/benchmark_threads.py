@@ -8,8 +8,9 @@ best's ratio). On a machine shared with other jobs a wall-clock speed-up is depr
 each run also records the CPU seconds of the calling thread and of the whole process (the
 pool's helpers are the difference), the load average and the seconds the hypervisor ran
 other work on the machine's cores (steal, /proc/stat); a short pair with little of it is
-"calm", and the calm pairs' median is reported apart. Results must be bitwise the same on
-every count; the script checks it.
+"calm", and the calm pairs' median is reported apart. Before each short pair each core's time
+for a fixed loop is taken (core_seconds), and the pairs' speed-ups are rank-correlated with
+the cores' imbalance. Results must be bitwise the same on every count; the script checks it.
 
 Run: python benchmarks/benchmark_threads.py [--quick | --cells 24,40] [--threads 1,2]
 [--repeats 3] [--pairs 0].
@@ -54,6 +55,26 @@ def stolen_seconds() -> float:
         return 0.0
     steal = int(fields[8]) if len(fields) > 8 else 0
     return steal / os.sysconf("SC_CLK_TCK")
+
+
+def core_seconds() -> dict:
+    """Each core's time for one fixed interpreter loop (no memory traffic), best of 3, with
+    the calling thread pinned to that core and then released: a host that slows one of the
+    cores shows as unequal times, which a two-thread run waits on at every hand-over."""
+    cores = sorted(os.sched_getaffinity(0))
+    out = {}
+    try:
+        for c in cores:
+            os.sched_setaffinity(0, {c})
+            best_time = float("inf")
+            for _ in range(3):
+                t = time.perf_counter()
+                sum(i * i for i in range(200_000))
+                best_time = min(best_time, time.perf_counter() - t)
+            out[c] = best_time
+    finally:
+        os.sched_setaffinity(0, cores)
+    return out
 
 
 def timed(fn):
@@ -114,7 +135,9 @@ def short_pairs(p, counts: list[int], pairs: int, evals: int, warm: int, steps: 
     fire = {t: [] for t in counts}
     stolen = {name: {t: [] for t in counts} for name in ("force_loop", "fire")}
     bits = set()
+    cores = []
     for _ in range(pairs):
+        cores.append(core_seconds())
         for t in counts:
             fh.set_num_threads(t)
             o, tm = timed(
@@ -130,6 +153,9 @@ def short_pairs(p, counts: list[int], pairs: int, evals: int, warm: int, steps: 
             bits.add(hashlib.sha256(r.packing.positions.tobytes()).hexdigest())
     fh.set_num_threads(None)
     out = {"pairs": pairs, "warm_steps": warm, "chunk_steps": steps, "same_bits": len(bits) == 1}
+    # The slower core's loop time over the faster's, taken just before each pair.
+    imbalance = np.array([max(c.values()) / min(c.values()) for c in cores])
+    out["core_seconds"] = cores
     base = counts[0]
     for name, runs in (("force_loop", loop), ("fire", fire)):
         out[name] = {}
@@ -148,8 +174,20 @@ def short_pairs(p, counts: list[int], pairs: int, evals: int, warm: int, steps: 
                 "quartiles": [float(q1), float(q3)],
                 "calm_pairs": len(calm),
                 "calm_median": float(np.median(ratio[calm])) if calm else None,
+                "core_imbalance": imbalance.tolist(),
+                # Rank correlation of the pairs' speed-ups with the cores' imbalance: negative
+                # when a two-thread run is slow because one core was.
+                "imbalance_correlation": _rank_correlation(imbalance, ratio),
             }
     return out
+
+
+def _rank_correlation(a: np.ndarray, b: np.ndarray) -> float | None:
+    if a.size < 3 or np.ptp(a) == 0 or np.ptp(b) == 0:
+        return None
+    from scipy.stats import spearmanr
+
+    return float(spearmanr(a, b).statistic)
 
 
 def best(runs: list[dict]) -> dict:
@@ -243,19 +281,22 @@ def main():
     if args.pairs > 0:
         print(
             "\n| N | short runs | threads | pairs | median speed-up | quartiles | same bits "
-            "| calm pairs | their median |"
+            "| calm pairs | their median | core imbalance, median (max) | its rank correlation |"
         )
-        print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+        print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
         for row in rows:
             sp = row["short_pairs"]
             for name in ("force_loop", "fire"):
                 for t, r in sp[name].items():
                     q1, q3 = r["quartiles"]
                     calm = "-" if r["calm_median"] is None else f"{r['calm_median']:.2f}"
+                    imb = np.array(r["core_imbalance"])
+                    rho = r["imbalance_correlation"]
                     print(
                         f"| {row['n']:,} | {name} | {t} | {sp['pairs']} | {r['median']:.2f} | "
                         f"{q1:.2f} to {q3:.2f} | {sp['same_bits']} | {r['calm_pairs']} "
-                        f"| {calm} |"
+                        f"| {calm} | {np.median(imb):.2f} ({imb.max():.2f}) "
+                        f"| {'-' if rho is None else f'{rho:.2f}'} |"
                     )
 
 
