@@ -18,7 +18,8 @@ can run at twice one's rate). Near 2: the two cores share one physical core's ex
 units, and two threads can gain little over one, whatever the code does.
 
 Run: python benchmarks/benchmark_host_cores.py [--seconds 60] [--interval 0.5]
-Writes benchmarks/out/host_cores.json and prints the samples' classes.
+Writes benchmarks/out/host_cores.json and prints each sample's state (STATES).
+benchmark_threads.py takes one sample (CoreProbe) before each of its short pairs.
 """
 
 from __future__ import annotations
@@ -51,60 +52,92 @@ def worker(core: int, go, done, out) -> None:
         done.wait()
 
 
+class CoreProbe:
+    """Two worker processes pinned one to each core; sample() times the loop on each core
+    alone and then on both at once. Use as a context manager."""
+
+    def __init__(self):
+        self.cores = sorted(os.sched_getaffinity(0))[:2]
+        if len(self.cores) < 2:
+            raise SystemExit("needs two cores")
+
+    def __enter__(self):
+        self._manager = mp.Manager()
+        self._shared = self._manager.dict()
+        self._go, self._done = mp.Barrier(3), mp.Barrier(3)
+        self._procs = [
+            mp.Process(target=worker, args=(c, self._go, self._done, self._shared))
+            for c in self.cores
+        ]
+        for p in self._procs:
+            p.start()
+        return self
+
+    def sample(self) -> dict:
+        """{"solo": {core: s}, "together": {core: s}, "state": one of STATES}."""
+        mine = os.sched_getaffinity(0)
+        solo = {}
+        try:
+            for c in self.cores:
+                os.sched_setaffinity(0, {c})
+                solo[c] = min(loop_seconds() for _ in range(2))
+        finally:
+            os.sched_setaffinity(0, mine)
+        self._go.wait()  # both workers run the loop at once
+        self._done.wait()
+        together = {c: self._shared[c] for c in self.cores}
+        return {"solo": solo, "together": together, "state": state(solo, together)}
+
+    def __exit__(self, *exc):
+        self._shared["stop"] = True
+        self._go.wait()
+        for p in self._procs:
+            p.join()
+        self._manager.shutdown()
+
+
+#: How the two cores ran in a sample: independent and of one speed (two jobs run at twice
+#: one's rate), sharing one physical core (two jobs slow each other by about 2x), or
+#: otherwise (independent but of different speeds, or partly sharing).
+STATES = ("independent, one speed", "sharing one core", "other")
+
+
+def state(solo: dict, together: dict) -> str:
+    ratio = [together[c] / solo[c] for c in solo]
+    speeds = sorted(solo.values())
+    if all(r > 1.5 for r in ratio):
+        return STATES[1]
+    if all(r < 1.25 for r in ratio) and speeds[1] / speeds[0] < 1.25:
+        return STATES[0]
+    return STATES[2]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--interval", type=float, default=0.5)
     ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "host_cores.json"))
     args = ap.parse_args()
-    cores = sorted(os.sched_getaffinity(0))[:2]
-    if len(cores) < 2:
-        raise SystemExit("needs two cores")
-    manager = mp.Manager()
-    shared = manager.dict()
-    go, done = mp.Barrier(3), mp.Barrier(3)
-    procs = [mp.Process(target=worker, args=(c, go, done, shared)) for c in cores]
-    for p in procs:
-        p.start()
     samples = []
     end = time.monotonic() + args.seconds
-    try:
+    with CoreProbe() as probe:
         while time.monotonic() < end:
-            solo = {}
-            for c in cores:
-                os.sched_setaffinity(0, {c})
-                solo[c] = min(loop_seconds() for _ in range(2))
-            os.sched_setaffinity(0, set(cores))
-            go.wait()  # both workers run the loop at once
-            done.wait()
-            together = {c: shared[c] for c in cores}
-            samples.append({"time": time.time(), "solo": solo, "together": together})
+            samples.append(dict(time=time.time(), **probe.sample()))
             time.sleep(args.interval)
-    finally:
-        shared["stop"] = True
-        go.wait()
-        for p in procs:
-            p.join()
+        cores = probe.cores
     ratio = np.array([[s["together"][c] / s["solo"][c] for c in cores] for s in samples])
     solo_ms = np.array([[s["solo"][c] * 1e3 for c in cores] for s in samples])
-    shared_core = np.all(ratio > 1.5, axis=1)
-    independent = np.all(ratio < 1.25, axis=1)
-    summary = {
-        "samples": len(samples),
-        "independent": int(independent.sum()),
-        "sharing_one_core": int(shared_core.sum()),
-        "other": int(len(samples) - independent.sum() - shared_core.sum()),
-        "solo_ms_quartiles": np.percentile(solo_ms, [25, 50, 75]).tolist(),
-        "together_over_solo_quartiles": np.percentile(ratio, [25, 50, 75]).tolist(),
-    }
+    summary = {"samples": len(samples)}
+    summary.update({name: sum(s["state"] == name for s in samples) for name in STATES})
+    summary["solo_ms_quartiles"] = np.percentile(solo_ms, [25, 50, 75]).tolist()
+    summary["together_over_solo_quartiles"] = np.percentile(ratio, [25, 50, 75]).tolist()
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps({"summary": summary, "samples": samples}, indent=1))
     print(json.dumps(summary, indent=1))
-    print("\n| solo ms (core 0, 1) | together / solo (core 0, 1) | class |")
+    print("\n| solo ms (core 0, 1) | together / solo (core 0, 1) | state |")
     print("| --- | --- | --- |")
-    for s, r, sh, ind in zip(solo_ms, ratio, shared_core, independent, strict=True):
-        cls = "sharing one core" if sh else "independent" if ind else "other"
-        print(f"| {s[0]:.1f}, {s[1]:.1f} | {r[0]:.2f}, {r[1]:.2f} | {cls} |")
+    for sm, r, smp in zip(solo_ms, ratio, samples, strict=True):
+        print(f"| {sm[0]:.1f}, {sm[1]:.1f} | {r[0]:.2f}, {r[1]:.2f} | {smp['state']} |")
 
 
 if __name__ == "__main__":

@@ -8,9 +8,10 @@ best's ratio). On a machine shared with other jobs a wall-clock speed-up is depr
 each run also records the CPU seconds of the calling thread and of the whole process (the
 pool's helpers are the difference), the load average and the seconds the hypervisor ran
 other work on the machine's cores (steal, /proc/stat); a short pair with little of it is
-"calm", and the calm pairs' median is reported apart. Before each short pair each core's time
-for a fixed loop is taken (core_seconds), and the pairs' speed-ups are rank-correlated with
-the cores' imbalance. Results must be bitwise the same on every count; the script checks it.
+"calm", and the calm pairs' median is reported apart. Before each short pair the host's cores
+are sampled (benchmark_host_cores.CoreProbe: each alone, then both at once), and the pairs'
+speed-ups are reported by the state the cores were in. Results must be bitwise the same on
+every count; the script checks it.
 
 Run: python benchmarks/benchmark_threads.py [--quick | --cells 24,40] [--threads 1,2]
 [--repeats 3] [--pairs 0].
@@ -37,6 +38,7 @@ import numpy as np
 
 import forcehet as fh
 from _configs import require_timers, vacancy_config
+from benchmark_host_cores import STATES, CoreProbe
 from forcehet import _core
 
 CELLS = [16, 24, 40]
@@ -55,26 +57,6 @@ def stolen_seconds() -> float:
         return 0.0
     steal = int(fields[8]) if len(fields) > 8 else 0
     return steal / os.sysconf("SC_CLK_TCK")
-
-
-def core_seconds() -> dict:
-    """Each core's time for one fixed interpreter loop (no memory traffic), best of 3, with
-    the calling thread pinned to that core and then released: a host that slows one of the
-    cores shows as unequal times, which a two-thread run waits on at every hand-over."""
-    cores = sorted(os.sched_getaffinity(0))
-    out = {}
-    try:
-        for c in cores:
-            os.sched_setaffinity(0, {c})
-            best_time = float("inf")
-            for _ in range(3):
-                t = time.perf_counter()
-                sum(i * i for i in range(200_000))
-                best_time = min(best_time, time.perf_counter() - t)
-            out[c] = best_time
-    finally:
-        os.sched_setaffinity(0, cores)
-    return out
 
 
 def timed(fn):
@@ -136,26 +118,27 @@ def short_pairs(p, counts: list[int], pairs: int, evals: int, warm: int, steps: 
     stolen = {name: {t: [] for t in counts} for name in ("force_loop", "fire")}
     bits = set()
     cores = []
-    for _ in range(pairs):
-        cores.append(core_seconds())
-        for t in counts:
-            fh.set_num_threads(t)
-            o, tm = timed(
-                lambda: _core.time_force_loop(
-                    p.positions, p.radii, p.box, p.periodic, fh.DEFAULT_SKIN, evals, False
+    with CoreProbe() as probe:
+        for _ in range(pairs):
+            cores.append(probe.sample())
+            for t in counts:
+                fh.set_num_threads(t)
+                o, tm = timed(
+                    lambda: _core.time_force_loop(
+                        p.positions, p.radii, p.box, p.periodic, fh.DEFAULT_SKIN, evals, False
+                    )
                 )
-            )
-            loop[t].append(o["seconds_per_evaluation"])
-            stolen["force_loop"][t].append(tm["stolen"] / tm["wall"])
-            r, tm = timed(lambda: fh.minimize(start, "fire", force_tol=1e-13, max_steps=steps))
-            fire[t].append(tm["wall"] / max(1, r.evaluations))
-            stolen["fire"][t].append(tm["stolen"] / tm["wall"])
-            bits.add(hashlib.sha256(r.packing.positions.tobytes()).hexdigest())
+                loop[t].append(o["seconds_per_evaluation"])
+                stolen["force_loop"][t].append(tm["stolen"] / tm["wall"])
+                r, tm = timed(lambda: fh.minimize(start, "fire", force_tol=1e-13, max_steps=steps))
+                fire[t].append(tm["wall"] / max(1, r.evaluations))
+                stolen["fire"][t].append(tm["stolen"] / tm["wall"])
+                bits.add(hashlib.sha256(r.packing.positions.tobytes()).hexdigest())
     fh.set_num_threads(None)
     out = {"pairs": pairs, "warm_steps": warm, "chunk_steps": steps, "same_bits": len(bits) == 1}
-    # The slower core's loop time over the faster's, taken just before each pair.
-    imbalance = np.array([max(c.values()) / min(c.values()) for c in cores])
-    out["core_seconds"] = cores
+    # How the host ran the two cores just before each pair (benchmark_host_cores.py).
+    out["cores"] = cores
+    states = [c["state"] for c in cores]
     base = counts[0]
     for name, runs in (("force_loop", loop), ("fire", fire)):
         out[name] = {}
@@ -174,20 +157,18 @@ def short_pairs(p, counts: list[int], pairs: int, evals: int, warm: int, steps: 
                 "quartiles": [float(q1), float(q3)],
                 "calm_pairs": len(calm),
                 "calm_median": float(np.median(ratio[calm])) if calm else None,
-                "core_imbalance": imbalance.tolist(),
-                # Rank correlation of the pairs' speed-ups with the cores' imbalance: negative
-                # when a two-thread run is slow because one core was.
-                "imbalance_correlation": _rank_correlation(imbalance, ratio),
+                # The speed-ups of the pairs in each state of the cores.
+                "by_cores": {
+                    st: {
+                        "pairs": int(sum(x == st for x in states)),
+                        "median": float(np.median([v for v, x in zip(ratio, states) if x == st]))
+                        if st in states
+                        else None,
+                    }
+                    for st in STATES
+                },
             }
     return out
-
-
-def _rank_correlation(a: np.ndarray, b: np.ndarray) -> float | None:
-    if a.size < 3 or np.ptp(a) == 0 or np.ptp(b) == 0:
-        return None
-    from scipy.stats import spearmanr
-
-    return float(spearmanr(a, b).statistic)
 
 
 def best(runs: list[dict]) -> dict:
@@ -281,22 +262,25 @@ def main():
     if args.pairs > 0:
         print(
             "\n| N | short runs | threads | pairs | median speed-up | quartiles | same bits "
-            "| calm pairs | their median | core imbalance, median (max) | its rank correlation |"
+            "| calm pairs | their median | "
+            + " | ".join(f"{st}: pairs, median" for st in STATES)
+            + " |"
         )
-        print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+        print("| --- " * (9 + len(STATES)) + "|")
         for row in rows:
             sp = row["short_pairs"]
             for name in ("force_loop", "fire"):
                 for t, r in sp[name].items():
                     q1, q3 = r["quartiles"]
                     calm = "-" if r["calm_median"] is None else f"{r['calm_median']:.2f}"
-                    imb = np.array(r["core_imbalance"])
-                    rho = r["imbalance_correlation"]
+                    by = " | ".join(
+                        f"{b['pairs']}, " + ("-" if b["median"] is None else f"{b['median']:.2f}")
+                        for b in r["by_cores"].values()
+                    )
                     print(
                         f"| {row['n']:,} | {name} | {t} | {sp['pairs']} | {r['median']:.2f} | "
                         f"{q1:.2f} to {q3:.2f} | {sp['same_bits']} | {r['calm_pairs']} "
-                        f"| {calm} | {np.median(imb):.2f} ({imb.max():.2f}) "
-                        f"| {'-' if rho is None else f'{rho:.2f}'} |"
+                        f"| {calm} | {by} |"
                     )
 
 
