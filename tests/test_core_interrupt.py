@@ -36,7 +36,7 @@ box = np.full(3, (n * np.pi / 6 / 0.7) ** (1 / 3))
 p = fh.Packing(rng.uniform(0, box[0], (n, 3)), radii, box, (True, True, True))
 method = sys.argv[1]
 # Four spheres wider than their box touch 61,255 periodic images between them: the contact
-# angle histogram has 1.9e9 pairs of contacts to bin, tens of seconds of work.
+# angle histogram has 1.9e9 pairs of contacts to bin, far longer than the test waits.
 wide = fh.Packing(
     np.array([[0.335, 0, 0], [0.1, 0.2, 0.3], [0.4, 0.1, 0.2], [0.7, 0.5, 0.1]]),
     np.full(4, 4.1686),

@@ -699,7 +699,7 @@ def test_observables_of_any_packing_are_finite_or_refused(p, model):
     if c is None:
         return
     # The angle and collinearity counts grow as the square of the contacts per particle;
-    # spheres far wider than the box (30,000 images each) are tests/test_core_interrupt.py's
+    # spheres far wider than the box (thousands of images each) are tests/test_core_interrupt.py's
     # and tests/test_refusal_regressions.py's, which need no minutes per example.
     assume(c.size <= 20_000)
     for obj in (p, c):

@@ -88,9 +88,9 @@ def test_stress_map_reference_needs_a_compressed_crystal():
 
 @pytest.mark.parametrize("budget", [7, 200, 2**22])
 def test_collinear_pairs_in_bounded_blocks_match_a_brute_force_count(monkeypatch, budget):
-    # The collinear pairs are counted in blocks of at most BOND_PAIRS_BUDGET cosines (a
-    # particle with 30,000 contacts once asked for 28 GiB); small budgets split every
-    # particle's (k, k) cosines into row blocks. Reference: every pair of bonds, one by one.
+    # The collinear pairs are counted in blocks of at most BOND_PAIRS_BUDGET cosines, so that
+    # memory stays bounded whatever the contact numbers; small budgets split every particle's
+    # (k, k) cosines into row blocks. Reference: every pair of bonds, one by one.
     from forcehet.analysis import order
 
     monkeypatch.setattr(order, "BOND_PAIRS_BUDGET", budget)

@@ -28,7 +28,8 @@ std::vector<long long> contact_angle_histogram(const std::vector<int>& ci,
                                                const std::vector<char>& keep, int nbins,
                                                const std::function<bool()>& poll = {});
 
-/// Pairs of contact_angle_histogram between two calls of its poll: about 50 ms of work.
+/// Pairs of contact_angle_histogram between two calls of its poll: a small fraction of a
+/// second of work, so that a signal is seen at once.
 inline constexpr long long kAnglePollPairs = 1LL << 22;
 
 /// Histogram of centre distances r < r_max over unordered pairs (i < j) of particles with
