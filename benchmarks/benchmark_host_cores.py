@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-LOOP = 200_000  # about 7 to 15 ms of interpreter work
+LOOP = 200_000  # iterations: short enough to sample the cores every half second
 
 
 def loop_seconds() -> float:

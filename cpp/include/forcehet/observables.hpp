@@ -21,8 +21,8 @@ namespace forcehet {
 /// Returns nbins counts; their sum is sum_i z_i (z_i - 1) / 2 over kept particles.
 /// The work grows as z_i^2, so for particles with vast contact numbers (spheres larger than
 /// their box touch thousands of images) it can take minutes: `poll`, if given, is called
-/// between particles about every kAnglePollPairs pairs, and may throw to end the call (the
-/// bindings check for signals there).
+/// between rows of a particle's pairs, about every kAnglePollPairs pairs, and may throw to
+/// end the call (the bindings check for signals there).
 std::vector<long long> contact_angle_histogram(const std::vector<int>& ci,
                                                const std::vector<int>& cj, ConstPositionsRef normal,
                                                const std::vector<char>& keep, int nbins,

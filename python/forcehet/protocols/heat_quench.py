@@ -46,8 +46,9 @@ BATH_DAMPING = 0.1
 #: Damping of the quench from the hot state: amorphous packings relax fastest with weak
 #: damping (forcehet.relax.md.DEFAULT_DAMPING).
 QUENCH_DAMPING = 0.1
-#: Skin of hot runs (d0), whatever the model's: at T ~ 0.01-0.05 the fastest particles set
-#: the rebuilds, and skins of 0.3 to 0.7 cost the least there (docs/tradeoffs.md).
+#: Skin of hot runs (d0), whatever the model's: hot, the fastest particles set how often the
+#: list is rebuilt, and a wider skin than the cold default pays (measured in
+#: docs/tradeoffs.md, "The skin of hot MD").
 HOT_SKIN = 0.3
 
 
